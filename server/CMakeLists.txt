@@ -4,7 +4,7 @@
 file(GLOB SONODEM_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
 add_library(sonodem_io STATIC ${SONODEM_IO_SOURCES})
 target_include_directories(sonodem_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
-target_link_libraries(sonodem_io PUBLIC sonodem_solver sonodem_proto ${HDF5_C_LIBRARIES} fmt::fmt)
+target_link_libraries(sonodem_io PUBLIC sonodem_solver sonodem_proto ${HDF5_C_LIBRARIES} ${HDF5_HL_LIBRARIES} fmt::fmt)
 target_compile_options(sonodem_io PRIVATE -Wall -Wextra)
 
 file(GLOB SONODEM_STORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/store/*.cpp)

@@ -3,19 +3,54 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <optional>
 #include <stdexcept>
 
 #include "bubble/single_bubble_stage.hpp"
 #include "cavitation/cavitation_stage.hpp"
+#include "run/acoustic_stage_recorder.hpp"
 #include "dem/dem_stage.hpp"
 #include "run/solver_error.hpp"
 #include "scene/effects.hpp"
 #include "scene/validation.hpp"
 
 namespace sonodem {
+namespace {
 
-RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& control) {
+using Clock = std::chrono::steady_clock;
+
+// A key reserved in the acoustic cache (load() said "not there"): released
+// unless the stage's record was stored, on every way out of the run.
+class CacheReservation {
+ public:
+  CacheReservation(AcousticStageCache* cache, std::string key) : cache_(cache), key_(std::move(key)) {}
+  ~CacheReservation() {
+    if (cache_ != nullptr) cache_->release(key_);
+  }
+  CacheReservation(const CacheReservation&) = delete;
+  CacheReservation& operator=(const CacheReservation&) = delete;
+  void store(const AcousticStageRecord& record) {
+    cache_->store(key_, record);
+    cache_ = nullptr;
+  }
+
+ private:
+  AcousticStageCache* cache_;
+  std::string key_;
+};
+
+void merge_stage_report(const RunReport& stage, RunReport& into) {
+  into.warnings.insert(into.warnings.end(), stage.warnings.begin(), stage.warnings.end());
+  for (const auto& [k, v] : stage.summary) into.summary[k] = v;
+  for (const auto& [k, v] : stage.stage_wall_time_s) into.stage_wall_time_s[k] = v;
+  into.cancelled = into.cancelled || stage.cancelled;
+  into.sim_time_reached_s = std::max(into.sim_time_reached_s, stage.sim_time_reached_s);
+}
+
+}  // namespace
+
+RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& control, const AcousticReuse& reuse) {
   if (const FieldViolations problems = validate(scene); !problems.empty()) {
     const FieldViolation& first = problems.front();
     throw std::invalid_argument(fmt::format("invalid scene: {} = {} (valid: {}) and {} more",
@@ -34,8 +69,17 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
     bubble.emplace(scene);
     bubble->declare_outputs(sink);
   }
+  // The acoustic stage, or its stored record from an earlier job with the
+  // same acoustic inputs (then the stage is never built).
+  const bool acoustic = scene.effects.acoustic != "off";
+  std::optional<AcousticStageRecord> reused;
+  std::optional<CacheReservation> reservation;
+  if (acoustic && reuse.cache != nullptr && !reuse.key.empty()) {
+    reused = reuse.cache->load(reuse.key);
+    if (!reused) reservation.emplace(reuse.cache, reuse.key);
+  }
   std::optional<CavitationStage> cavitation;
-  if (scene.effects.acoustic != "off") cavitation.emplace(scene);
+  if (acoustic && !reused) cavitation.emplace(scene);
   std::optional<dem::DemStage> particles;
   if (scene.effects.dem == "on") {
     particles.emplace(scene);
@@ -43,15 +87,25 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
   }
   // The coupled scene (one way): the sound drives the bubbles, and the
   // dR/dt of the cell under each cluster's centre is that cluster's pulse.
-  const bool coupled = cavitation && particles && scene.clusters.present;
-  if (coupled) {
+  const bool coupled = acoustic && particles && scene.clusters.present;
+  if (coupled && cavitation) {
     std::vector<std::string> names;
     for (const auto& c : particles->clusters()) names.push_back(c.name);
     cavitation->add_trace_points(particles->cluster_centres(), names);
     const int table = std::min<int>(scene.outputs.peak_valley_cluster, static_cast<int>(names.size()));
     cavitation->tabulate_peaks_of(static_cast<std::size_t>(std::max(table, 1) - 1));
   }
-  if (cavitation) cavitation->declare_outputs(sink);
+  std::optional<AcousticStageRecorder> recorder;
+  if (cavitation && reservation) recorder.emplace(sink);
+  ResultSink& acoustic_sink = recorder ? static_cast<ResultSink&>(*recorder) : sink;
+  if (cavitation) cavitation->declare_outputs(acoustic_sink);
+  std::optional<AcousticStageReplay> replay;
+  if (reused) {
+    if (coupled && reused->trace_time_s.size() != particles->clusters().size())
+      throw std::logic_error("acoustic cache: the stored record traces another set of clusters (key collision?)");
+    replay.emplace(*reused);
+    replay->declare(sink);
+  }
 
   // Progress over the whole run: each stage reports its own fraction, which
   // is mapped into its share of the run, estimated from its work (cells x
@@ -85,11 +139,48 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
     if (bubble) bubble->run(sink, control, report);
     if (cavitation && !report.cancelled) {
       stage_share(0.0, particles ? acoustic_share : 1.0);
-      cavitation->run(sink, control, report);
+      RunReport stage_report;
+      cavitation->run(acoustic_sink, control, stage_report);
+      stage_report.summary["acoustic.reused"] = 0;
+      merge_stage_report(stage_report, report);
       stage_share(acoustic_share, 1.0 - acoustic_share);
+      if (recorder && !stage_report.cancelled) {
+        AcousticStageRecord& record = recorder->record();
+        record.trace_time_s = cavitation->trace_time_s();
+        record.trace_wall_velocity_m_s = cavitation->trace_wall_velocity_m_s();
+        record.trace_velocity_r_m_s = cavitation->trace_velocity_r_m_s();
+        record.trace_velocity_z_m_s = cavitation->trace_velocity_z_m_s();
+        record.warnings = stage_report.warnings;
+        record.summary = stage_report.summary;
+        record.sim_time_reached_s = stage_report.sim_time_reached_s;
+        record.wall_time_s = stage_report.stage_wall_time_s["acoustic"];
+        reservation->store(record);
+      }
     }
+    if (replay && !report.cancelled) {
+      const auto started = Clock::now();
+      replay->append(sink);
+      RunReport stage_report;
+      stage_report.warnings = reused->warnings;
+      stage_report.summary = reused->summary;
+      stage_report.summary["acoustic.reused"] = 1;
+      stage_report.summary["acoustic.reused_wall_time_s"] = reused->wall_time_s;
+      stage_report.sim_time_reached_s = reused->sim_time_reached_s;
+      stage_report.stage_wall_time_s["acoustic"] = std::chrono::duration<double>(Clock::now() - started).count();
+      merge_stage_report(stage_report, report);
+    }
+    // The traces the DEM follows: this run's, or the stored ones.
+    static const std::vector<std::vector<double>> kNoTraces;
+    const auto& trace_time = cavitation ? cavitation->trace_time_s() : reused ? reused->trace_time_s : kNoTraces;
+    const auto& trace_wall_velocity = cavitation ? cavitation->trace_wall_velocity_m_s()
+                                      : reused   ? reused->trace_wall_velocity_m_s
+                                                 : kNoTraces;
+    const auto& trace_vr =
+        cavitation ? cavitation->trace_velocity_r_m_s() : reused ? reused->trace_velocity_r_m_s : kNoTraces;
+    const auto& trace_vz =
+        cavitation ? cavitation->trace_velocity_z_m_s() : reused ? reused->trace_velocity_z_m_s : kNoTraces;
     if (coupled && !report.cancelled) {
-      particles->set_pulse_traces(cavitation->trace_time_s(), cavitation->trace_wall_velocity_m_s());
+      particles->set_pulse_traces(trace_time, trace_wall_velocity);
       const auto& forces = scene.effects.fluid_forces;
       if (std::find(forces.begin(), forces.end(), "acoustic_flow") != forces.end()) {
         // The cluster frame's x is the radial direction of a centre at
@@ -97,9 +188,9 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
         std::vector<dem::AcousticFlowTrace> flows;
         const auto centres = particles->cluster_centres();
         for (std::size_t c = 0; c < centres.size(); ++c) {
-          std::vector<double> vx = cavitation->trace_velocity_r_m_s()[c];
+          std::vector<double> vx = trace_vr[c];
           if (centres[c].x() < 0) for (double& v : vx) v = -v;
-          flows.emplace_back(cavitation->trace_time_s()[c], std::move(vx), cavitation->trace_velocity_z_m_s()[c]);
+          flows.emplace_back(trace_time[c], std::move(vx), trace_vz[c]);
         }
         particles->set_acoustic_flow_traces(std::move(flows));
       }

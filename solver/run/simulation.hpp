@@ -2,6 +2,7 @@
 // them, and writes results to the sink.
 #pragma once
 
+#include "run/acoustic_stage_record.hpp"
 #include "run/result_sink.hpp"
 #include "run/run_control.hpp"
 #include "scene/scene.hpp"
@@ -13,6 +14,11 @@ namespace sonodem {
 // failure, after calling sink.finish() with the error so that partial
 // results stay readable. A stop request returns a report with
 // cancelled = true.
-RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& control);
+//
+// With `reuse` set, the acoustic stage is looked up by reuse.key first: a
+// stored record replaces the stage (it is then never built; the summary
+// says acoustic.reused = 1), and a stage that runs to its end is stored.
+RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& control,
+                         const AcousticReuse& reuse = {});
 
 }  // namespace sonodem

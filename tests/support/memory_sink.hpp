@@ -160,6 +160,8 @@ class MemorySink : public ResultSink {
   std::size_t append_frame_calls() const { return append_frame_calls_; }
 
   std::size_t series_count() const { return series_.size(); }
+  const std::vector<Series>& all_series() const { return series_; }
+  const std::vector<Frames>& all_frames() const { return frames_; }
   std::size_t non_finite_values() const { return non_finite_values_; }
   std::size_t append_calls() const { return append_calls_; }
   std::size_t flush_calls() const { return flush_calls_; }
