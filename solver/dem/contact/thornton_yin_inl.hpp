@@ -73,6 +73,26 @@ inline Eigen::Vector3d store_sliding(Eigen::Vector3d force, double norm_sq, doub
   return force;
 }
 
+// The peeling radius a = cbrt(a3) next to the normal law's radius a_n
+// (a = a_n at T = 0, and a3 differs from a_n^3 by O(T^2)). Halley's step for
+// the cube root from a_n has the relative error 2 e^3 / 81 for
+// a3 = a_n^3 (1 - e): one step is exact to rounding for |e| < 1e-5, two for
+// |e| < 1e-2, which is where an intact cluster's contacts live. Seeding
+// with a_n replaces fast_cbrt's bit-level guess and three steps (this was
+// the hottest line of the DEM).
+inline double peeled_radius(double a3, double normal_radius_m) {
+  const double an = normal_radius_m;
+  const double an3 = an * an * an;
+  const double deviation = std::abs(a3 - an3);
+  if (!(an > 0.0) || !(deviation < 1e-2 * an3)) return fast_cbrt(a3);
+  double y = an * (an3 + 2.0 * a3) / (2.0 * an3 + a3);
+  if (deviation >= 1e-5 * an3) {
+    const double y3 = y * y * y;
+    y = y * (y3 + 2.0 * a3) / (2.0 * y3 + a3);
+  }
+  return y;
+}
+
 }  // namespace thornton_yin_detail
 
 template <class Normal>
@@ -129,7 +149,7 @@ Eigen::Vector3d ThorntonYinTangential::update(const PairProperties& pair, const 
       const double s0 = c * an * an * an - sum;                 // S at T = 0
       const double s0_sq = s0 * s0;
       const double root = std::sqrt(std::max(s0_sq - t_mag * t_mag * e / (4.0 * g), 0.0));
-      const double a = fast_cbrt(std::max((sum + (s0 < 0.0 ? -root : root)) / c, 0.0));
+      const double a = detail::peeled_radius(std::max((sum + (s0 < 0.0 ? -root : root)) / c, 0.0), an);
       Eigen::Vector3d t_new = t_vec + (8.0 * g * a) * u;
       const double new_sq = t_new.squaredNorm();
       if (new_sq >= limit_sq * (1.0 - detail::kSlipSnap)) {
