@@ -10,7 +10,9 @@ namespace sonodem::cli {
 
 std::string to_json(const google::protobuf::Message& message, bool pretty = true);
 std::string job_text(const v1::Job& job);
-std::string job_row(const v1::Job& job);  // one line of `list`
+// One line of `list`; `child_indent` indents a sweep child listed under
+// its parent.
+std::string job_row(const v1::Job& job, bool child_indent = false);
 std::string job_row_header();
 std::string progress_label(const v1::Progress& progress);
 bool is_terminal(v1::JobState state);

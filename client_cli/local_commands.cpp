@@ -3,18 +3,23 @@
 #include <fmt/format.h>
 
 #include <fstream>
+#include <optional>
 #include <iostream>
 #include <sstream>
 #include <thread>
 
 #include "interrupt.hpp"
+#include "io/acoustic_cache.hpp"
 #include "io/example_scenes.hpp"
 #include "io/hdf5_result_writer.hpp"
 #include "io/scene_codec.hpp"
+#include "io/sweep.hpp"
 #include "job_format.hpp"
 #include "progress_bar.hpp"
+#include "sweep_cli.hpp"
 #include "run/simulation.hpp"
 #include "run/solver_error.hpp"
+#include "scene/cost_estimate.hpp"
 #include "sonodem/v1/job_service.pb.h"
 
 namespace sonodem::cli {
@@ -82,27 +87,49 @@ io::PreparedScene prepare_or_throw(const v1::Scene& scene, const std::string& fi
   return prepared;
 }
 
+// The threads `run` uses by default (all cores), for the cost estimate.
+int validate_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+// The cost estimate (solver/scene/cost_estimate.hpp) as JSON: stable keys.
+std::string cost_estimate_json(const CostEstimate& e) {
+  return fmt::format(
+      "{{\"acoustic_cells\": {}, \"acoustic_steps\": {}, \"bubble_cells\": {}, \"bubble_substeps\": {:.6g}, "
+      "\"single_bubble_steps\": {:.6g}, \"dem_particles\": {}, \"dem_contacts\": {}, \"dem_clusters\": {}, "
+      "\"dem_systems\": {}, \"dem_steps\": {}, \"memory_bytes\": {:.6g}, \"threads\": {}, "
+      "\"acoustic_wall_s\": {:.6g}, \"bubble_wall_s\": {:.6g}, \"single_bubble_wall_s\": {:.6g}, "
+      "\"dem_wall_s\": {:.6g}, \"total_wall_s\": {:.6g}}}",
+      e.acoustic_cells, e.acoustic_steps, e.bubble_cells, e.bubble_substeps, e.single_bubble_steps, e.dem_particles,
+      e.dem_contacts, e.dem_clusters, e.dem_systems, e.dem_steps, e.memory_bytes, e.threads, e.acoustic_wall_s,
+      e.bubble_wall_s, e.single_bubble_wall_s, e.dem_wall_s, e.total_wall_s);
+}
+
 }  // namespace
 
 int cmd_validate(const GlobalOptions& g, const std::string& file) {
   const v1::Scene scene = load_scene(file);
+  if (io::has_sweep(scene)) return cmd_validate_sweep(g, scene, file);
   io::PreparedScene prepared = io::prepare(scene);
   if (g.json) {
     v1::ErrorDetails details;
     for (const auto& v : prepared.violations) *details.add_field_violations() = io::to_proto(v);
-    fmt::print("{{\"valid\": {}, \"violations\": {}, \"validated_scene\": {}}}\n",
+    fmt::print("{{\"valid\": {}, \"violations\": {}, \"validated_scene\": {}, \"cost_estimate\": {}}}\n",
                prepared.violations.empty() ? "true" : "false", to_json(details, false),
-               prepared.violations.empty() ? io::scene_to_json(prepared.validated, false) : "null");
+               prepared.violations.empty() ? io::scene_to_json(prepared.validated, false) : "null",
+               prepared.violations.empty() ? cost_estimate_json(estimate_cost(prepared.resolved, validate_threads()))
+                                           : "null");
     return prepared.violations.empty() ? kExitOk : kExitInvalidScene;
   }
   prepare_or_throw(scene, file);
-  fmt::print(stderr, "{}: valid. The scene with every default filled in:\n", file);
+  fmt::print(stderr, "{}: valid.\n{}The scene with every default filled in:\n", file,
+             describe_cost(estimate_cost(prepared.resolved, validate_threads())));
   fmt::print("{}", io::scene_to_json(prepared.validated, true));
   return kExitOk;
 }
 
-int cmd_run(const GlobalOptions& g, const std::string& file, const std::string& out_path, int threads) {
+int cmd_run(const GlobalOptions& g, const std::string& file, const std::string& out_path, int threads,
+            const std::string& acoustic_cache_dir) {
   const v1::Scene scene = load_scene(file);
+  if (io::has_sweep(scene)) throw CliError(kExitUsage, embedded_sweep_refusal(file, "the sweep in the scene file"));
   const io::PreparedScene prepared = prepare_or_throw(scene, file);
 
   install_interrupt_handler();
@@ -124,7 +151,13 @@ int cmd_run(const GlobalOptions& g, const std::string& file, const std::string& 
   double error_time = 0;
   try {
     io::Hdf5ResultWriter writer(out_path, io::scene_to_json(prepared.validated, true));
-    report = run_simulation(prepared.resolved, writer, control);
+    std::optional<io::AcousticCacheDirectory> cache;
+    AcousticReuse reuse;
+    if (!acoustic_cache_dir.empty()) {
+      cache.emplace(acoustic_cache_dir);
+      reuse = {&*cache, io::acoustic_stage_key(prepared.validated)};
+    }
+    report = run_simulation(prepared.resolved, writer, control, reuse);
   } catch (const SolverError& e) {
     error = e.what();
     error_time = e.sim_time_s();

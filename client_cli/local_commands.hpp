@@ -17,6 +17,7 @@ int cmd_scene_example(const GlobalOptions& g, const std::string& name);
 int cmd_scene_list(const GlobalOptions& g);
 int cmd_validate(const GlobalOptions& g, const std::string& file);
 // threads 0: all cores (independent particle systems run in parallel).
-int cmd_run(const GlobalOptions& g, const std::string& file, const std::string& out_path, int threads = 0);
+int cmd_run(const GlobalOptions& g, const std::string& file, const std::string& out_path, int threads = 0,
+            const std::string& acoustic_cache_dir = "");
 
 }  // namespace sonodem::cli

@@ -12,6 +12,8 @@
 #include "local_commands.hpp"
 #include "plot_command.hpp"
 #include "remote_commands.hpp"
+#include "sweep_cli.hpp"
+#include "study_command.hpp"
 
 using namespace sonodem::cli;
 
@@ -46,6 +48,16 @@ int main(int argc, char** argv) {
   run->add_option("--threads", run_threads, "threads for independent particle systems (0: all cores)")
       ->check(CLI::Range(0, 256))
       ->capture_default_str();
+  std::string run_acoustic_cache;
+  run->add_option("--acoustic-cache", run_acoustic_cache,
+                  "directory of reused acoustic-stage records: a later run with the same acoustic inputs "
+                  "(e.g. another gamma) replays the stored stage instead of computing it");
+
+  std::vector<std::string> run_sweeps;
+  run->add_option("--sweep", run_sweeps,
+                  "not run in this process: a sweep (here or in FILE) is refused with the advice to submit it "
+                  "to the server, which runs one child job per combination")
+      ->allow_extra_args(false);
 
   SubmitOptions submit_opts;
   auto* submit = app.add_subcommand("submit", "submit a scene to the server; prints the job id");
@@ -54,6 +66,11 @@ int main(int argc, char** argv) {
                      "idempotency key: resubmitting with it returns the same job");
   auto* wait_flag = submit->add_flag("--wait", submit_opts.wait, "wait until the job ends");
   submit->add_flag("--watch", submit_opts.watch, "show progress until the job ends")->excludes(wait_flag);
+  submit->add_option("--sweep", submit_opts.sweeps,
+                     "FIELD=V1,V2,...: run the scene once per value (repeatable: every combination) as child "
+                     "jobs of one sweep job, e.g. particles.surface_energy_j_m2=0.2,2.0; adds to the file's "
+                     "own sweep")
+      ->allow_extra_args(false);
 
   std::string job_id;
   auto* status = app.add_subcommand("status", "show a job");
@@ -95,6 +112,22 @@ int main(int argc, char** argv) {
   bench_acoustic->add_option("--grid-spacing-m", bench_opts.grid_spacing_m, "cell size")->capture_default_str();
   bench_acoustic->add_option("--steps", bench_opts.steps, "steps timed")->check(CLI::Range(1, 100000))->capture_default_str();
 
+  study::StudyOptions study_opts;
+  auto* study = app.add_subcommand("study", "measurements of the numerics on this machine");
+  study->require_subcommand(1);
+  auto* study_accuracy = study->add_subcommand(
+      "accuracy", "what accuracy costs: each numerical knob over a range, error against a reference and wall time");
+  study_accuracy->add_flag("--quick", study_opts.quick, "small problems, every knob (CI: well under 2 minutes)");
+  study_accuracy->add_option("--out", study_opts.out_dir, "directory for the CSV files, PNG plots and tables")
+      ->capture_default_str();
+  study_accuracy->add_option("--knob", study_opts.knobs,
+                             "only these knobs (repeatable): acoustic_grid, stencil_order, courant_fraction, "
+                             "bubble_tolerance, bubble_model, dem_time_step, contact_law, probe_sampling, coupled, "
+                             "calibration");
+  study_accuracy->add_option("--threads", study_opts.threads, "threads of the scenes that use them (probes, coupled)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+
   // `-o` is taken by the output format, so the issue's `download JOB -o
   // FILE` and `plot ... -o FILE.png` are accepted by rewriting a trailing
   // `-o PATH` after those subcommands into their file option.
@@ -123,7 +156,8 @@ int main(int argc, char** argv) {
     if (*example) return cmd_scene_example(g, example_name);
     if (*scene_list) return cmd_scene_list(g);
     if (*validate) return cmd_validate(g, file);
-    if (*run) return cmd_run(g, file, out_path, run_threads);
+    if (*run && !run_sweeps.empty()) throw CliError(kExitUsage, embedded_sweep_refusal(file, "a --sweep"));
+    if (*run) return cmd_run(g, file, out_path, run_threads, run_acoustic_cache);
     if (*submit) return cmd_submit(g, submit_opts);
     if (*status) return cmd_status(g, job_id);
     if (*list) return cmd_list(g, states, limit);
@@ -133,6 +167,7 @@ int main(int argc, char** argv) {
     if (*download) return cmd_download(g, job_id, out_path);
     if (*plot) return cmd_plot(g, target, out_path, plot_series);
     if (*bench_acoustic) return cmd_bench_acoustic(g, bench_opts);
+    if (*study_accuracy) return study::cmd_study_accuracy(g, study_opts);
   } catch (const CliError& e) {
     fmt::print(stderr, "sonodem: {}\n", e.what());
     return e.exit_code();

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <atomic>
+#include <map>
 #include <thread>
 
 #include "interrupt.hpp"
@@ -10,6 +11,7 @@
 #include "local_commands.hpp"
 #include "progress_bar.hpp"
 #include "remote_client.hpp"
+#include "sweep_cli.hpp"
 
 namespace sonodem::cli {
 namespace {
@@ -81,6 +83,7 @@ int cmd_submit(const GlobalOptions& g, const SubmitOptions& o) {
   v1::SubmitJobRequest request;
   *request.mutable_scene() = load_scene(o.file);
   request.set_request_id(o.request_id);
+  *request.mutable_sweep() = parse_sweep_flags(o.sweeps);
   v1::SubmitJobResponse response;
   auto ctx = client.unary_context();
   client.check(client.stub().SubmitJob(ctx.get(), request, &response), fmt::format("submit {}", o.file));
@@ -92,7 +95,13 @@ int cmd_submit(const GlobalOptions& g, const SubmitOptions& o) {
       fmt::print("{}\n", to_json(brief));
     } else {
       fmt::print("{}\n", id);
-      fmt::print(stderr, "submitted {}{} (sonodem watch {})\n", id,
+      const std::string children =
+          response.job().child_job_ids_size() > 0
+              ? fmt::format(", a sweep of {} jobs {} .. {}", response.job().child_job_ids_size(),
+                            response.job().child_job_ids(0),
+                            response.job().child_job_ids(response.job().child_job_ids_size() - 1))
+              : "";
+      fmt::print(stderr, "submitted {}{}{} (sonodem watch {})\n", id, children,
                  response.deduplicated() ? " (already submitted with this request id)" : "", id);
     }
     return kExitOk;
@@ -136,8 +145,19 @@ int cmd_list(const GlobalOptions& g, const std::vector<std::string>& states, int
     fmt::print("{}\n", to_json(all));
     return kExitOk;
   }
+  // A sweep's children are listed under their parent (in sweep order) when
+  // the parent is on the list too; otherwise where they fall, with the
+  // parent's id in the SWEEP column either way.
+  std::map<std::string, const v1::Job*> by_id;
+  for (const auto& j : all.jobs()) by_id[j.id()] = &j;
   fmt::print("{}\n", job_row_header());
-  for (const auto& j : all.jobs()) fmt::print("{}\n", job_row(j));
+  for (const auto& j : all.jobs()) {
+    if (!j.parent_job_id().empty() && by_id.count(j.parent_job_id())) continue;
+    fmt::print("{}\n", job_row(j));
+    for (const auto& child : j.child_job_ids()) {
+      if (auto it = by_id.find(child); it != by_id.end()) fmt::print("{}\n", job_row(*it->second, true));
+    }
+  }
   return kExitOk;
 }
 

@@ -13,6 +13,9 @@ struct SubmitOptions {
   std::string request_id;
   bool wait = false;   // block until the job ends, print the final state
   bool watch = false;  // stream progress until the job ends
+  // --sweep FIELD=V1,V2,...: run the scene as a sweep (child jobs), added
+  // to the file's own sweep if it has one.
+  std::vector<std::string> sweeps;
 };
 
 int cmd_submit(const GlobalOptions& g, const SubmitOptions& options);

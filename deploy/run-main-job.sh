@@ -1,12 +1,21 @@
 #!/usr/bin/env bash
 # The README's first command: install, build, and run the main job embedded
-# (no server), ending in a plot. Today the main job is the example
-# `single-bubble`; it becomes the paper's coupled scene when that lands.
+# (no server), ending in plots. The main job is the paper's coupled scene
+# (example `paper`: sound -> bubbles -> 54 clusters, 0 to 0.25 ms) for both
+# of its interfacial energies, gamma = 0.2 and 2.0 J/m2. The second run
+# replays the acoustic stage the first one stored (out/acoustic-cache): only
+# the particles differ between them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/build.sh
 mkdir -p out
-build/client_cli/sonodem scene example single-bubble > out/single-bubble.json
-build/client_cli/sonodem run out/single-bubble.json --out out/single-bubble.h5
-build/client_cli/sonodem plot out/single-bubble.h5 -o out/single-bubble.png
-echo "main job done: out/single-bubble.h5, plot out/single-bubble.png"
+cli=build/client_cli/sonodem
+$cli scene example paper > out/paper-gamma0.2.json
+sed 's/"surface_energy_j_m2": 0.2/"surface_energy_j_m2": 2.0/' out/paper-gamma0.2.json > out/paper-gamma2.0.json
+grep -q '"surface_energy_j_m2": 2.0' out/paper-gamma2.0.json
+for gamma in 0.2 2.0; do
+  echo "== paper, gamma = $gamma J/m2"
+  $cli run out/paper-gamma$gamma.json --out out/paper-gamma$gamma.h5 --acoustic-cache out/acoustic-cache
+  $cli plot out/paper-gamma$gamma.h5 -o out/paper-gamma$gamma.png
+done
+echo "main job done: out/paper-gamma{0.2,2.0}.h5; plots out/paper-gamma{0.2,2.0}.png, *_clusters.png (the cluster matrix), *_pressure_map.png"

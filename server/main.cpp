@@ -28,6 +28,7 @@ struct ServerOptions {
   int max_queue = 1000;
   int max_attempts = 3;
   double drain_timeout_s = 30.0;
+  double acoustic_cache_gib = 4.0;
   std::string port_file;
 };
 
@@ -58,6 +59,10 @@ int main(int argc, char** argv) {
                  "on SIGTERM, how long running jobs may go on before they are re-queued")
       ->check(CLI::Range(0.0, 86400.0))
       ->capture_default_str();
+  app.add_option("--acoustic-cache-gib", opt.acoustic_cache_gib,
+                 "disk budget of the reused acoustic-stage records in DATA_DIR/acoustic-cache (0: no reuse)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
   app.add_option("--port-file", opt.port_file, "write the bound port here once listening");
   try {
     app.parse(argc, argv);
@@ -79,6 +84,7 @@ int main(int argc, char** argv) {
     mo.workers = opt.workers;
     mo.max_queued = opt.max_queue;
     mo.max_attempts = opt.max_attempts;
+    mo.acoustic_cache_bytes = static_cast<std::uintmax_t>(opt.acoustic_cache_gib * 1073741824.0);
     mo.threads_per_job = opt.threads_per_job > 0
                              ? opt.threads_per_job
                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / opt.workers);

@@ -39,3 +39,12 @@ if(TARGET sonodem_python_stubs)
       ${CMAKE_BINARY_DIR}/python ${CMAKE_CURRENT_SOURCE_DIR}/python/submit_single_bubble.py)
   set_tests_properties(PythonExample.SubmitSingleBubblePrintsRmax PROPERTIES TIMEOUT 120)
 endif()
+
+# The accuracy study's quick mode, as CI runs it: every knob, the CSVs, the
+# plots, and the convergence it measures (tests/study/check_study_accuracy.py
+# says what is checked and the bands).
+if(TARGET sonodem)
+  add_test(NAME Study.AccuracyQuick
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study/check_study_accuracy.py $<TARGET_FILE:sonodem>)
+  set_tests_properties(Study.AccuracyQuick PROPERTIES TIMEOUT 300)
+endif()

@@ -8,6 +8,7 @@
 
 #include "io/hdf5_result_writer.hpp"
 #include "io/scene_codec.hpp"
+#include "io/sweep.hpp"
 #include "run/simulation.hpp"
 #include "run/solver_error.hpp"
 
@@ -62,7 +63,12 @@ bool is_terminal(v1::JobState s) {
 
 JobManager::JobManager(ManagerOptions options)
     : options_(std::move(options)),
-      store_((std::filesystem::create_directories(options_.data_dir), options_.data_dir / "jobs.sqlite")) {}
+      store_((std::filesystem::create_directories(options_.data_dir), options_.data_dir / "jobs.sqlite")) {
+  if (options_.acoustic_cache_bytes > 0) {
+    acoustic_cache_ = std::make_unique<io::AcousticCacheDirectory>(options_.data_dir / "acoustic-cache",
+                                                                   options_.acoustic_cache_bytes);
+  }
+}
 
 JobManager::~JobManager() { drain(std::chrono::milliseconds(0)); }
 
@@ -93,8 +99,17 @@ std::size_t JobManager::running_count() {
 
 // ---- requests ----------------------------------------------------------
 
+void JobManager::check_request_id(const std::string& request_id) {
+  if (request_id.size() > 256) {
+    throw ServiceError(ErrorCode::kInvalidArgument,
+                       fmt::format("request_id is {} characters long; at most 256", request_id.size()),
+                       {{"request_id", request_id.substr(0, 32) + "...", "<= 256 characters", ""}});
+  }
+}
+
 v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& request) {
   if (draining()) throw ServiceError(ErrorCode::kUnavailable, "the server is shutting down");
+  if (io::has_sweep(request.scene(), request.sweep())) return submit_sweep(request);
   io::PreparedScene prepared = io::prepare(request.scene());
   if (!prepared.violations.empty()) {
     throw ServiceError(ErrorCode::kInvalidArgument,
@@ -106,11 +121,7 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& request) {
   *response.mutable_validated_scene() = prepared.validated;
   if (request.validate_only()) return response;
 
-  if (request.request_id().size() > 256) {
-    throw ServiceError(ErrorCode::kInvalidArgument,
-                       fmt::format("request_id is {} characters long; at most 256", request.request_id().size()),
-                       {{"request_id", request.request_id().substr(0, 32) + "...", "<= 256 characters", ""}});
-  }
+  check_request_id(request.request_id());
   auto existing = request.request_id().empty() ? std::nullopt
                                                 : store_.find_by_request_id(request.request_id());
   if (!existing) {
@@ -136,6 +147,64 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& request) {
   if (existing->scene_json != prepared.canonical_json) {
     throw ServiceError(ErrorCode::kAlreadyExists,
                        fmt::format("request_id '{}' was used for job {} with a different scene",
+                                   request.request_id(), existing->id));
+  }
+  response.set_deduplicated(true);
+  *response.mutable_job() = to_job(*existing, true);
+  return response;
+}
+
+// A sweep: the parent (the base scene with its sweep, which runs nothing)
+// and one child per combination, stored in one transaction.
+v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& request) {
+  const io::SweepPlan plan = io::plan_sweep(request.scene(), request.sweep(), "request.sweep");
+  if (!plan.violations.empty()) {
+    throw ServiceError(ErrorCode::kInvalidArgument,
+                       fmt::format("invalid sweep: {} problem(s):\n{}", plan.violations.size(),
+                                   io::describe(plan.violations)),
+                       plan.violations);
+  }
+  const v1::Scene parent_scene = io::scene_with_sweep(plan);
+  const std::string parent_json = io::scene_to_json(parent_scene, /*pretty=*/false);
+  v1::SubmitJobResponse response;
+  *response.mutable_validated_scene() = parent_scene;
+  if (request.validate_only()) return response;
+
+  check_request_id(request.request_id());
+  auto existing = request.request_id().empty() ? std::nullopt
+                                                : store_.find_by_request_id(request.request_id());
+  if (!existing) {
+    const auto queued = store_.count({JobState::kQueued});
+    if (queued + static_cast<std::int64_t>(plan.children.size()) > options_.max_queued) {
+      throw ServiceError(ErrorCode::kResourceExhausted,
+                         fmt::format("the queue cannot take a sweep of {} jobs ({} of {} places taken); try "
+                                     "again later",
+                                     plan.children.size(), queued, options_.max_queued));
+    }
+    const std::int64_t now = now_ms();
+    std::vector<store::NewSweepChild> children;
+    children.reserve(plan.children.size());
+    for (const auto& child : plan.children) {
+      v1::Job point;  // the child's swept values, kept as a partial Job like the report
+      for (const auto& v : child.point) *point.add_sweep_point() = v;
+      children.push_back({{request.scene().name(), "", child.prepared.canonical_json, now}, point.SerializeAsString()});
+    }
+    auto inserted = store_.insert_sweep({request.scene().name(), request.request_id(), parent_json, now}, children);
+    if (inserted.inserted) {
+      {
+        std::lock_guard lock(mutex_);
+        ++work_epoch_;
+      }
+      work_.notify_all();  // one child per idle worker
+      changed_.notify_all();
+      *response.mutable_job() = to_job(inserted.parent, true);
+      return response;
+    }
+    existing = inserted.parent;  // lost a race with the same request_id
+  }
+  if (existing->scene_json != parent_json) {
+    throw ServiceError(ErrorCode::kAlreadyExists,
+                       fmt::format("request_id '{}' was used for job {} with a different scene or sweep",
                                    request.request_id(), existing->id));
   }
   response.set_deduplicated(true);
@@ -190,6 +259,7 @@ v1::Job JobManager::cancel(const std::string& job_id) {
   // and our compare-and-set.
   for (int attempt = 0; attempt < 8; ++attempt) {
     const auto record = must_get(job_id);
+    if (record.is_sweep) return cancel_sweep(record);
     switch (record.state) {
       case JobState::kQueued: {
         store::TransitionFields f;
@@ -226,6 +296,36 @@ v1::Job JobManager::cancel(const std::string& job_id) {
     }
   }
   throw ServiceError(ErrorCode::kAborted, fmt::format("job {} kept changing state; try again", job_id));
+}
+
+// Cancelling a sweep cancels every child that has not ended, in one store
+// transaction; running children are then told to stop, and the parent is
+// CANCELLED once the last of them has.
+v1::Job JobManager::cancel_sweep(const store::JobRecord& record) {
+  if (record.state == JobState::kSucceeded || record.state == JobState::kFailed) {
+    throw ServiceError(ErrorCode::kFailedPrecondition,
+                       fmt::format("sweep {} has already ended ({}); nothing to cancel", record.id,
+                                   v1::JobState_Name(static_cast<v1::JobState>(record.state))));
+  }
+  auto result = store_.cancel_sweep(
+      record.id, now_ms(),
+      error_blob(ErrorCode::kCancelled, fmt::format("cancelled with its sweep {} before it started", record.id)),
+      error_blob(ErrorCode::kCancelled, "cancelled (with every child that had not ended)"));
+  if (!result) throw ServiceError(ErrorCode::kNotFound, fmt::format("no job '{}'", record.id));
+  stop_running(result->stopping);
+  changed_.notify_all();
+  return to_job(result->parent, true);
+}
+
+void JobManager::stop_running(const std::vector<std::string>& ids) {
+  std::lock_guard lock(mutex_);
+  for (const auto& id : ids) {
+    auto it = live_.find(id);
+    if (it == live_.end()) continue;  // not started yet: run_job sees CANCELLING in the store
+    it->second.job.set_state(v1::CANCELLING);
+    it->second.job.set_revision(it->second.job.revision() + 1);
+    if (it->second.control) it->second.control->request_stop();
+  }
 }
 
 // ---- watching ----------------------------------------------------------
@@ -290,6 +390,14 @@ std::optional<v1::JobEvent> JobManager::wait_event(const std::string& job_id, st
 
 std::filesystem::path JobManager::result_path(const std::string& job_id) {
   const auto record = must_get(job_id);
+  if (record.is_sweep) {
+    std::string ids;
+    for (const auto& c : store_.children(job_id)) ids += (ids.empty() ? "" : ", ") + c.id;
+    throw ServiceError(ErrorCode::kNotFound,
+                       fmt::format("job {} is a sweep and has no result file of its own; its children "
+                                   "have theirs: {}",
+                                   job_id, ids));
+  }
   if (!store::is_terminal(record.state)) {
     throw ServiceError(ErrorCode::kFailedPrecondition,
                        fmt::format("job {} is {}; results can be read once it has ended (watch it "
@@ -341,6 +449,13 @@ void JobManager::run_job(const store::JobRecord& record) {
     std::lock_guard lock(mutex_);
     live_[id] = std::move(live);
   }
+  // A cancel between the claim and the line above (a sweep's cancel, say)
+  // found no live job to stop: the store has it CANCELLING.
+  if (auto now = store_.get(id); now && now->state == JobState::kCancelling) {
+    std::lock_guard lock(mutex_);
+    live_[id].job.set_state(v1::CANCELLING);
+    control->request_stop();
+  }
   changed_.notify_all();
   control->on_progress = [this, id](const ProgressSample& s) { on_progress(id, s); };
 
@@ -355,7 +470,9 @@ void JobManager::run_job(const store::JobRecord& record) {
     }
     io::Hdf5ResultWriter writer(options_.data_dir / record.result_file,
                                 io::scene_to_json(prepared.validated, true));
-    const RunReport report = run_simulation(prepared.resolved, writer, *control);
+    AcousticReuse reuse;
+    if (acoustic_cache_) reuse = {acoustic_cache_.get(), io::acoustic_stage_key(prepared.validated)};
+    const RunReport report = run_simulation(prepared.resolved, writer, *control, reuse);
     end.report_blob = report_blob(report);
     if (report.cancelled) {
       std::lock_guard lock(mutex_);
@@ -366,6 +483,9 @@ void JobManager::run_job(const store::JobRecord& record) {
   } catch (const SolverError& e) {
     final_state = JobState::kFailed;
     end.error_blob = error_blob(ErrorCode::kAborted, e.what(), e.sim_time_s());
+    // What ran until the failure (effects, warnings, the stages' summaries)
+    // stays on the job, as it does in the result file.
+    end.report_blob = report_blob(e.partial_report());
   } catch (const std::exception& e) {
     final_state = JobState::kFailed;
     end.error_blob = error_blob(ErrorCode::kInternal, e.what());
@@ -388,7 +508,21 @@ void JobManager::run_job(const store::JobRecord& record) {
   } else {
     end.end_time_ms = now_ms();
   }
-  auto final_record = store_.transition(id, {JobState::kRunning, JobState::kCancelling}, final_state, end);
+  std::optional<store::JobRecord> final_record;
+  if (requeue) {
+    // Back to the queue only if nobody asked to cancel it meanwhile (a
+    // CANCELLING job must not run again); that cancel then stands.
+    final_record = store_.transition(id, {JobState::kRunning}, JobState::kQueued, end);
+    if (!final_record) {
+      store::TransitionFields cancelled;
+      cancelled.report_blob = end.report_blob;
+      cancelled.end_time_ms = now_ms();
+      cancelled.error_blob = error_blob(ErrorCode::kCancelled, "cancelled while running");
+      final_record = store_.transition(id, {JobState::kCancelling}, JobState::kCancelled, cancelled);
+    }
+  } else {
+    final_record = store_.transition(id, {JobState::kRunning, JobState::kCancelling}, final_state, end);
+  }
   if (!final_record) final_record = store_.get(id);
   finish_live(id, *final_record);
 }
@@ -478,6 +612,70 @@ void JobManager::drain(std::chrono::milliseconds timeout) {
 
 // ---- conversion --------------------------------------------------------
 
+void JobManager::fill_sweep(v1::Job& job, const store::JobRecord& r, bool with_table) {
+  // The sweep is part of the parent's stored scene.
+  try {
+    *job.mutable_sweep() = with_table && job.has_scene() ? job.scene().sweep() : io::parse_scene_json(r.scene_json).sweep();
+  } catch (const std::exception&) {
+  }
+  const auto children = store_.children(r.id);
+  std::vector<v1::SweepRow> rows;
+  double done = 0;
+  int ended = 0, running = 0, queued = 0, cancelled = 0;
+  std::vector<const v1::ErrorStatus*> failures;
+  std::vector<v1::Job> child_jobs;
+  child_jobs.reserve(children.size());
+  for (const auto& c : children) {
+    job.add_child_job_ids(c.id);
+    child_jobs.push_back(to_job(c, false));  // with the live state of running children
+    const v1::Job& child = child_jobs.back();
+    // The share of the sweep's work done: a child that succeeded counts
+    // whole, any other the fraction it reached (0 if cancelled unstarted).
+    done += child.state() == v1::SUCCEEDED ? 1.0 : child.progress().fraction();
+    if (is_terminal(child.state())) ++ended;
+    if (child.state() == v1::RUNNING || child.state() == v1::CANCELLING) ++running;
+    if (child.state() == v1::QUEUED) ++queued;
+    if (child.state() == v1::CANCELLED) ++cancelled;
+    if (child.state() == v1::FAILED) failures.push_back(&child.error());
+    if (!with_table) continue;
+    v1::SweepRow row;
+    row.set_job_id(child.id());
+    row.set_state(child.state());
+    for (const auto& v : child.sweep_point()) row.add_values(v.value());
+    *row.mutable_summary() = child.summary();
+    row.set_error(child.error().message());
+    row.set_result_file(child.result_file());
+    rows.push_back(std::move(row));
+  }
+  const auto n = static_cast<double>(children.size());
+  v1::Progress progress;
+  progress.set_fraction(children.empty() ? 1.0 : done / n);
+  progress.set_stage("sweep");
+  progress.set_revision(r.revision);
+  auto& obs = *progress.mutable_observables();
+  obs["children"] = n;
+  obs["children_ended"] = ended;
+  obs["children_running"] = running;
+  obs["children_queued"] = queued;
+  *job.mutable_progress() = std::move(progress);
+  if (with_table) *job.mutable_sweep_summary() = io::make_sweep_summary(job.sweep(), std::move(rows));
+
+  // The parent's error says which children made it fail (or end cancelled).
+  if (r.error_blob.empty() && r.state == JobState::kFailed && !failures.empty()) {
+    std::string which;
+    for (std::size_t k = 0; k < children.size(); ++k) {
+      if (child_jobs[k].state() != v1::FAILED) continue;
+      which += fmt::format("{}{} ({}): {}", which.empty() ? "" : "; ", child_jobs[k].id(),
+                           io::sweep_point_label(child_jobs[k].sweep_point()), child_jobs[k].error().message());
+    }
+    job.mutable_error()->set_code(failures.front()->code());
+    job.mutable_error()->set_message(fmt::format("{} of {} children failed: {}", failures.size(), children.size(), which));
+  } else if (r.error_blob.empty() && r.state == JobState::kCancelled) {
+    job.mutable_error()->set_code(static_cast<int>(ErrorCode::kCancelled));
+    job.mutable_error()->set_message(fmt::format("{} of {} children were cancelled", cancelled, children.size()));
+  }
+}
+
 v1::Job JobManager::to_job(const store::JobRecord& r, bool with_scene) {
   v1::Job job;
   job.set_id(r.id);
@@ -508,6 +706,17 @@ v1::Job JobManager::to_job(const store::JobRecord& r, bool with_scene) {
       // Stored by this server, so parseable; a failure leaves the scene out
       // rather than failing the whole call.
     }
+  }
+  if (!r.parent_job_id.empty()) {
+    job.set_parent_job_id(r.parent_job_id);
+    v1::Job point;
+    if (!r.sweep_point_blob.empty() && point.ParseFromString(r.sweep_point_blob)) {
+      *job.mutable_sweep_point() = point.sweep_point();
+    }
+  }
+  if (r.is_sweep) {
+    fill_sweep(job, r, with_scene);
+    return job;  // never in live_: no worker runs a parent
   }
   // While a worker runs it, memory is ahead of the store (progress).
   std::lock_guard lock(mutex_);

@@ -3,6 +3,10 @@
 // watchers about every change, and serves their result files. Knows
 // nothing of gRPC (simulation_service.cpp is the thin adapter).
 //
+// Sweeps: a submission with a sweep is stored as a parent job and its
+// children in one transaction; the children are ordinary queued jobs for
+// the workers, and the store derives the parent's state from theirs.
+//
 // Durability: every state change is written to the store before anyone is
 // told about it. A crash (kill -9) loses at most the progress samples of
 // the last second; at the next start, jobs that were running go back to the
@@ -22,6 +26,7 @@
 #include <vector>
 
 #include "run/run_control.hpp"
+#include "io/acoustic_cache.hpp"
 #include "service/service_error.hpp"
 #include "sonodem/v1/job_service.pb.h"
 #include "store/job_store.hpp"
@@ -35,6 +40,9 @@ struct ManagerOptions {
   int max_attempts = 3;         // worker starts per job before a crash loop is FAILED
   std::size_t samples_kept = 512;  // progress samples kept per job for watchers
   int threads_per_job = 1;         // threads one job's independent particle systems may use
+  // Acoustic-stage records kept in data_dir/acoustic-cache for reuse by
+  // later jobs with the same acoustic inputs; 0 switches reuse off.
+  std::uintmax_t acoustic_cache_bytes = std::uintmax_t{4} << 30;
 };
 
 class JobManager {
@@ -84,6 +92,14 @@ class JobManager {
     std::chrono::steady_clock::time_point last_persist{};
   };
 
+  v1::SubmitJobResponse submit_sweep(const v1::SubmitJobRequest& request);
+  void check_request_id(const std::string& request_id);
+  v1::Job cancel_sweep(const store::JobRecord& record);
+  // A sweep parent's children, table and progress, onto `job`.
+  void fill_sweep(v1::Job& job, const store::JobRecord& record, bool with_table);
+  // Tells the workers running these jobs to stop (they are CANCELLING in
+  // the store already).
+  void stop_running(const std::vector<std::string>& ids);
   void worker_loop(int index);
   void run_job(const store::JobRecord& record);
   void on_progress(const std::string& job_id, const ProgressSample& sample);
@@ -96,6 +112,7 @@ class JobManager {
 
   ManagerOptions options_;
   store::JobStore store_;
+  std::unique_ptr<io::AcousticCacheDirectory> acoustic_cache_;  // null: reuse off
   mutable std::mutex mutex_;
   std::condition_variable changed_;    // any job changed (watchers)
   std::condition_variable work_;       // a job was queued, or stop (workers)

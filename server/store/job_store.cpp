@@ -47,6 +47,21 @@ CREATE TABLE jobs (
 -- claim_next (oldest QUEUED) and filtered listing (newest first).
 CREATE INDEX jobs_state_seq ON jobs (state, seq);
 )sql",
+    // 1 -> 2: sweeps. Existing jobs become plain jobs (no parent, not a
+    // sweep) through the defaults.
+    // - is_sweep: a parent; claim_next never takes one.
+    // - parent_job_id references the parent's id (UNIQUE); NULL = none.
+    //   A REFERENCES column added by ALTER TABLE must default to NULL.
+    // - sweep_index orders a parent's children; sweep_point holds a child's
+    //   swept values (opaque, like the other blobs).
+    R"sql(
+ALTER TABLE jobs ADD COLUMN is_sweep INTEGER NOT NULL DEFAULT 0 CHECK (is_sweep IN (0, 1));
+ALTER TABLE jobs ADD COLUMN parent_job_id TEXT REFERENCES jobs (id);
+ALTER TABLE jobs ADD COLUMN sweep_index INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE jobs ADD COLUMN sweep_point BLOB NOT NULL DEFAULT x'';
+-- children() and the parent's derivation: a parent's children in order.
+CREATE INDEX jobs_parent ON jobs (parent_job_id, sweep_index);
+)sql",
 };
 static_assert(std::size(kMigrations) == static_cast<std::size_t>(JobStore::kSchemaVersion),
               "one migration step per schema version");
@@ -55,7 +70,8 @@ static_assert(std::size(kMigrations) == static_cast<std::size_t>(JobStore::kSche
 // selects (or returns) exactly this list.
 constexpr std::string_view kJobColumns =
     "seq, id, state, revision, request_id, name, scene_json, create_time_ms, start_time_ms, "
-    "end_time_ms, attempts, progress, error, report, result_file";
+    "end_time_ms, attempts, progress, error, report, result_file, is_sweep, parent_job_id, "
+    "sweep_index, sweep_point";
 
 constexpr int kBusyTimeoutMs = 5000;
 
@@ -243,6 +259,10 @@ JobRecord read_record(Statement& stmt) {
   r.error_blob = stmt.column_blob(12);
   r.report_blob = stmt.column_blob(13);
   r.result_file = stmt.column_text(14);
+  r.is_sweep = stmt.column_int64(15) != 0;
+  r.parent_job_id = stmt.column_text(16);  // NULL reads as ""
+  r.sweep_index = stmt.column_int64(17);
+  r.sweep_point_blob = stmt.column_blob(18);
   return r;
 }
 
@@ -328,6 +348,79 @@ void migrate(sqlite3* db) {
   txn.commit();
 }
 
+// What kind of row insert_row() writes: a plain job (the default), a
+// sweep parent, or a sweep child.
+struct RowKind {
+  bool is_sweep = false;
+  std::string parent_job_id;    // "" binds NULL
+  std::int64_t sweep_index = 0;
+  std::string sweep_point_blob;
+};
+
+// Inserts one QUEUED row (revision 1) and names it: id "job-NNNNNN" from
+// its seq, result file "<id>.h5" (none for a sweep parent). Inside the
+// caller's transaction. nullopt: request_id already used (the caller looks
+// it up).
+std::optional<JobRecord> insert_row(sqlite3* db, const NewJob& job, std::string_view request_id,
+                                    const RowKind& kind) {
+  std::optional<std::int64_t> new_seq;
+  {
+    // ON CONFLICT DO NOTHING is the backstop for the uniqueness the caller
+    // already checked under the write lock.
+    Statement insert(db,
+                     "INSERT INTO jobs (state, revision, request_id, name, scene_json, "
+                     "create_time_ms, is_sweep, parent_job_id, sweep_index, sweep_point) "
+                     "VALUES (?, 1, ?, ?, ?, ?, ?, ?, ?, ?) "
+                     "ON CONFLICT (request_id) DO NOTHING RETURNING seq",
+                     "insert job");
+    insert.bind(JobState::kQueued)
+        .bind_text_or_null(request_id)
+        .bind_text(job.name)
+        .bind_text(job.scene_json)
+        .bind(job.now_ms)
+        .bind(static_cast<std::int64_t>(kind.is_sweep ? 1 : 0))
+        .bind_text_or_null(kind.parent_job_id)
+        .bind(kind.sweep_index)
+        .bind_blob(kind.sweep_point_blob);
+    if (insert.step()) new_seq = insert.column_int64(0);
+    insert.run_to_end();
+  }
+  if (!new_seq) return std::nullopt;
+  const std::string id = job_id_for(*new_seq);
+  Statement name_it(db,
+                    fmt::format("UPDATE jobs SET id = ?, result_file = ? WHERE seq = ? RETURNING {}",
+                                kJobColumns),
+                    "set job id");
+  name_it.bind_text(id).bind_text(kind.is_sweep ? std::string() : id + ".h5").bind(*new_seq);
+  auto inserted = single_record(name_it);
+  if (!inserted) throw StoreError("job store: set job id: inserted row vanished");
+  return inserted;
+}
+
+std::optional<JobRecord> get_in(sqlite3* db, const std::string& id) {
+  Statement stmt(db, fmt::format("SELECT {} FROM jobs WHERE id = ?", kJobColumns), "read job");
+  stmt.bind_text(id);
+  return single_record(stmt);
+}
+
+std::optional<JobRecord> find_by_request_id_in(sqlite3* db, const std::string& request_id) {
+  Statement stmt(db, fmt::format("SELECT {} FROM jobs WHERE request_id = ?", kJobColumns),
+                 "read job by request_id");
+  stmt.bind_text(request_id);
+  return single_record(stmt);
+}
+
+std::vector<JobRecord> children_of(sqlite3* db, const std::string& parent_id) {
+  std::vector<JobRecord> out;
+  Statement stmt(db,
+                 fmt::format("SELECT {} FROM jobs WHERE parent_job_id = ? ORDER BY sweep_index, seq",
+                             kJobColumns),
+                 "read sweep children");
+  stmt.bind_text(parent_id);
+  while (stmt.step()) out.push_back(read_record(stmt));
+  return out;
+}
+
 }  // namespace
 
 bool is_terminal(JobState state) {
@@ -382,92 +475,224 @@ InsertResult JobStore::insert_queued(const NewJob& job) {
   // derived from the new seq all see the same database, even with another
   // process inserting the same request_id at the same moment.
   ImmediateTransaction txn(db_, "insert job");
-  auto find_existing = [&]() -> std::optional<JobRecord> {
-    Statement select(db_, fmt::format("SELECT {} FROM jobs WHERE request_id = ?", kJobColumns),
-                     "read job by request_id");
-    select.bind_text(job.request_id);
-    return single_record(select);
-  };
 
   // Looked up before inserting, not only left to ON CONFLICT: a conflicting
   // INSERT still allocates (and burns) an AUTOINCREMENT number, and every
   // client retry would then leave a gap in the job ids.
   if (!job.request_id.empty()) {
-    if (auto existing = find_existing()) {
+    if (auto existing = find_by_request_id_in(db_, job.request_id)) {
       txn.commit();
       return InsertResult{std::move(*existing), false};
     }
   }
 
-  std::optional<std::int64_t> new_seq;
-  {
-    // ON CONFLICT DO NOTHING is the backstop for the uniqueness the lookup
-    // above already checked under the write lock.
-    Statement insert(db_,
-                     "INSERT INTO jobs (state, revision, request_id, name, scene_json, "
-                     "create_time_ms) VALUES (?, 1, ?, ?, ?, ?) "
-                     "ON CONFLICT (request_id) DO NOTHING RETURNING seq",
-                     "insert job");
-    insert.bind(JobState::kQueued)
-        .bind_text_or_null(job.request_id)
-        .bind_text(job.name)
-        .bind_text(job.scene_json)
-        .bind(job.now_ms);
-    if (insert.step()) new_seq = insert.column_int64(0);
-    insert.run_to_end();
-  }
-
   InsertResult result;
-  if (!new_seq) {
-    auto existing = find_existing();
+  if (auto inserted = insert_row(db_, job, job.request_id, RowKind{})) {
+    result = InsertResult{std::move(*inserted), true};
+  } else {
+    auto existing = find_by_request_id_in(db_, job.request_id);
     if (!existing) throw StoreError("job store: insert job: conflict but no job with that request_id");
     result = InsertResult{std::move(*existing), false};
-  } else {
-    const std::string id = job_id_for(*new_seq);
-    Statement name_it(db_,
-                      fmt::format("UPDATE jobs SET id = ?, result_file = ? WHERE seq = ? RETURNING {}",
-                                  kJobColumns),
-                      "set job id");
-    name_it.bind_text(id).bind_text(id + ".h5").bind(*new_seq);
-    auto inserted = single_record(name_it);
-    if (!inserted) throw StoreError("job store: set job id: inserted row vanished");
-    result = InsertResult{std::move(*inserted), true};
   }
   txn.commit();
   return result;
 }
 
+SweepInsertResult JobStore::insert_sweep(const NewJob& parent, const std::vector<NewSweepChild>& children) {
+  if (children.empty()) throw StoreError("job store: insert sweep: a sweep needs at least one child");
+  std::lock_guard lock(mutex_);
+  // Parent and children in one transaction: a crash leaves all or nothing,
+  // and no worker can claim a child before its siblings exist.
+  ImmediateTransaction txn(db_, "insert sweep");
+  auto existing_sweep = [&](JobRecord existing) {
+    SweepInsertResult out;
+    out.children = children_of(db_, existing.id);
+    out.parent = std::move(existing);
+    out.inserted = false;
+    return out;
+  };
+  if (!parent.request_id.empty()) {
+    if (auto existing = find_by_request_id_in(db_, parent.request_id)) {
+      auto out = existing_sweep(std::move(*existing));
+      txn.commit();
+      return out;
+    }
+  }
+  RowKind parent_kind;
+  parent_kind.is_sweep = true;
+  auto inserted_parent = insert_row(db_, parent, parent.request_id, parent_kind);
+  if (!inserted_parent) {
+    auto existing = find_by_request_id_in(db_, parent.request_id);
+    if (!existing) throw StoreError("job store: insert sweep: conflict but no job with that request_id");
+    auto out = existing_sweep(std::move(*existing));
+    txn.commit();
+    return out;
+  }
+  SweepInsertResult out;
+  out.inserted = true;
+  for (std::size_t k = 0; k < children.size(); ++k) {
+    RowKind child_kind;
+    child_kind.parent_job_id = inserted_parent->id;
+    child_kind.sweep_index = static_cast<std::int64_t>(k);
+    child_kind.sweep_point_blob = children[k].sweep_point_blob;
+    auto child = insert_row(db_, children[k].job, "", child_kind);
+    if (!child) throw StoreError("job store: insert sweep: a child was not inserted");
+    out.children.push_back(std::move(*child));
+  }
+  out.parent = std::move(*inserted_parent);
+  txn.commit();
+  return out;
+}
+
+std::vector<JobRecord> JobStore::children(const std::string& parent_id) {
+  std::lock_guard lock(mutex_);
+  return children_of(db_, parent_id);
+}
+
+std::optional<SweepCancelResult> JobStore::cancel_sweep(const std::string& parent_id, std::int64_t now_ms,
+                                                        const std::string& child_error_blob,
+                                                        const std::string& parent_error_blob) {
+  std::lock_guard lock(mutex_);
+  ImmediateTransaction txn(db_, "cancel sweep");
+  auto parent = get_in(db_, parent_id);
+  if (!parent || !parent->is_sweep) return std::nullopt;  // rollback: nothing was written
+  SweepCancelResult out;
+  if (is_terminal(parent->state)) {
+    out.parent = std::move(*parent);
+    txn.commit();
+    return out;
+  }
+  {
+    Statement mark(db_,
+                   "UPDATE jobs SET state = ?, revision = revision + 1, error = ? "
+                   "WHERE id = ? AND state IN (?, ?)",
+                   "mark sweep cancelling");
+    mark.bind(JobState::kCancelling)
+        .bind_blob(parent_error_blob)
+        .bind_text(parent_id)
+        .bind(JobState::kQueued)
+        .bind(JobState::kRunning);
+    mark.run_to_end();
+  }
+  {
+    Statement queued(db_,
+                     "UPDATE jobs SET state = ?, revision = revision + 1, end_time_ms = ?, error = ? "
+                     "WHERE parent_job_id = ? AND state = ?",
+                     "cancel queued sweep children");
+    queued.bind(JobState::kCancelled)
+        .bind(now_ms)
+        .bind_blob(child_error_blob)
+        .bind_text(parent_id)
+        .bind(JobState::kQueued);
+    queued.run_to_end();
+  }
+  {
+    Statement running(db_,
+                      "UPDATE jobs SET state = ?, revision = revision + 1 "
+                      "WHERE parent_job_id = ? AND state = ? RETURNING seq, id",
+                      "stop running sweep children");
+    running.bind(JobState::kCancelling).bind_text(parent_id).bind(JobState::kRunning);
+    out.stopping = returned_ids(running);
+  }
+  refresh_parent_locked(parent_id);
+  auto updated = get_in(db_, parent_id);
+  if (!updated) throw StoreError("job store: cancel sweep: the parent vanished");
+  out.parent = std::move(*updated);
+  txn.commit();
+  return out;
+}
+
+void JobStore::refresh_parent_locked(const std::string& parent_id) {
+  auto parent = get_in(db_, parent_id);
+  if (!parent || !parent->is_sweep || is_terminal(parent->state)) return;
+  Statement tally(db_,
+                  "SELECT count(*), "
+                  "coalesce(sum(state = ?), 0), coalesce(sum(state IN (?, ?)), 0), "
+                  "coalesce(sum(state = ?), 0), coalesce(sum(state = ?), 0), "
+                  "coalesce(min(CASE WHEN start_time_ms > 0 THEN start_time_ms END), 0), "
+                  "coalesce(max(end_time_ms), 0) "
+                  "FROM jobs WHERE parent_job_id = ?",
+                  "tally sweep children");
+  tally.bind(JobState::kQueued)
+      .bind(JobState::kRunning)
+      .bind(JobState::kCancelling)
+      .bind(JobState::kFailed)
+      .bind(JobState::kCancelled)
+      .bind_text(parent_id);
+  if (!tally.step()) throw StoreError("job store: tally sweep children: no result");
+  const std::int64_t total = tally.column_int64(0);
+  const std::int64_t queued = tally.column_int64(1);
+  const std::int64_t active = tally.column_int64(2);
+  const std::int64_t failed = tally.column_int64(3);
+  const std::int64_t cancelled = tally.column_int64(4);
+  const std::int64_t first_start = tally.column_int64(5);
+  const std::int64_t last_end = tally.column_int64(6);
+  tally.run_to_end();
+
+  const bool cancel_asked = parent->state == JobState::kCancelling;
+  const bool all_ended = queued == 0 && active == 0;
+  JobState state;
+  if (!all_ended) {
+    // Once one child has started (or ended), the sweep is under way even
+    // while the rest wait in the queue.
+    const bool started = active > 0 || queued < total;
+    state = cancel_asked ? JobState::kCancelling : started ? JobState::kRunning : JobState::kQueued;
+  } else if (cancel_asked) {
+    state = JobState::kCancelled;
+  } else if (failed > 0) {
+    state = JobState::kFailed;
+  } else if (cancelled > 0) {
+    state = JobState::kCancelled;
+  } else {
+    state = JobState::kSucceeded;
+  }
+  Statement update(db_,
+                   "UPDATE jobs SET state = ?, revision = revision + 1, start_time_ms = ?, "
+                   "end_time_ms = ? WHERE id = ?",
+                   "derive sweep state");
+  update.bind(state)
+      .bind(first_start)
+      .bind(all_ended ? last_end : std::int64_t{0})
+      .bind_text(parent_id);
+  update.run_to_end();
+}
+
 std::optional<JobRecord> JobStore::get(const std::string& id) {
   std::lock_guard lock(mutex_);
-  Statement stmt(db_, fmt::format("SELECT {} FROM jobs WHERE id = ?", kJobColumns), "read job");
-  stmt.bind_text(id);
-  return single_record(stmt);
+  return get_in(db_, id);
 }
 
 std::optional<JobRecord> JobStore::find_by_request_id(const std::string& request_id) {
   if (request_id.empty()) return std::nullopt;  // "no key" matches nothing
   std::lock_guard lock(mutex_);
-  Statement stmt(db_, fmt::format("SELECT {} FROM jobs WHERE request_id = ?", kJobColumns),
-                 "read job by request_id");
-  stmt.bind_text(request_id);
-  return single_record(stmt);
+  return find_by_request_id_in(db_, request_id);
 }
 
 std::optional<JobRecord> JobStore::claim_next(std::int64_t now_ms) {
   std::lock_guard lock(mutex_);
-  // A single autocommit UPDATE: SQLite takes the write lock before it
-  // evaluates the subquery, so two connections (or processes) can never
-  // pick the same row; a waiting one retries through the busy timeout and
-  // then sees the first one's commit.
-  Statement stmt(db_,
-                 fmt::format("UPDATE jobs SET state = ?, attempts = attempts + 1, "
-                             "start_time_ms = ?, revision = revision + 1 "
-                             "WHERE seq = (SELECT seq FROM jobs WHERE state = ? ORDER BY seq LIMIT 1) "
-                             "RETURNING {}",
-                             kJobColumns),
-                 "claim next job");
-  stmt.bind(JobState::kRunning).bind(now_ms).bind(JobState::kQueued);
-  return single_record(stmt);
+  // BEGIN IMMEDIATE takes the write lock before the UPDATE evaluates its
+  // subquery, so two connections (or processes) can never pick the same
+  // row; a waiting one retries through the busy timeout and then sees the
+  // first one's commit. The transaction also covers the parent of a sweep
+  // child, whose state follows in the same commit. Sweep parents are never
+  // claimed: they run nothing.
+  ImmediateTransaction txn(db_, "claim next job");
+  std::optional<JobRecord> claimed;
+  {
+    Statement stmt(db_,
+                   fmt::format("UPDATE jobs SET state = ?, attempts = attempts + 1, "
+                               "start_time_ms = ?, revision = revision + 1 "
+                               "WHERE seq = (SELECT seq FROM jobs WHERE state = ? AND is_sweep = 0 "
+                               "ORDER BY seq LIMIT 1) "
+                               "RETURNING {}",
+                               kJobColumns),
+                   "claim next job");
+    stmt.bind(JobState::kRunning).bind(now_ms).bind(JobState::kQueued);
+    claimed = single_record(stmt);
+  }
+  if (claimed && !claimed->parent_job_id.empty()) refresh_parent_locked(claimed->parent_job_id);
+  txn.commit();
+  return claimed;
 }
 
 std::optional<JobRecord> JobStore::transition(const std::string& id,
@@ -475,29 +700,38 @@ std::optional<JobRecord> JobStore::transition(const std::string& id,
                                               const TransitionFields& fields) {
   if (from.empty()) return std::nullopt;  // no state qualifies
   std::lock_guard lock(mutex_);
-  // NULL for an unset field makes coalesce() keep the column; an empty
-  // blob is x'', not NULL, so it does clear the column.
-  Statement stmt(db_,
-                 fmt::format("UPDATE jobs SET state = ?, revision = revision + 1, "
-                             "start_time_ms = coalesce(?, start_time_ms), "
-                             "end_time_ms = coalesce(?, end_time_ms), "
-                             "progress = coalesce(?, progress), "
-                             "error = coalesce(?, error), "
-                             "report = coalesce(?, report), "
-                             "attempts = coalesce(?, attempts) "
-                             "WHERE id = ? AND state IN ({}) RETURNING {}",
-                             placeholders(from.size()), kJobColumns),
-                 "transition job");
-  stmt.bind(to)
-      .bind_optional(fields.start_time_ms)
-      .bind_optional(fields.end_time_ms)
-      .bind_optional_blob(fields.progress_blob)
-      .bind_optional_blob(fields.error_blob)
-      .bind_optional_blob(fields.report_blob)
-      .bind_optional(fields.attempts)
-      .bind_text(id)
-      .bind_states(from);
-  return single_record(stmt);
+  // One transaction with the derivation of a sweep child's parent.
+  ImmediateTransaction txn(db_, "transition job");
+  std::optional<JobRecord> updated;
+  {
+    // NULL for an unset field makes coalesce() keep the column; an empty
+    // blob is x'', not NULL, so it does clear the column. A sweep parent's
+    // state is derived from its children, never set.
+    Statement stmt(db_,
+                   fmt::format("UPDATE jobs SET state = ?, revision = revision + 1, "
+                               "start_time_ms = coalesce(?, start_time_ms), "
+                               "end_time_ms = coalesce(?, end_time_ms), "
+                               "progress = coalesce(?, progress), "
+                               "error = coalesce(?, error), "
+                               "report = coalesce(?, report), "
+                               "attempts = coalesce(?, attempts) "
+                               "WHERE id = ? AND is_sweep = 0 AND state IN ({}) RETURNING {}",
+                               placeholders(from.size()), kJobColumns),
+                   "transition job");
+    stmt.bind(to)
+        .bind_optional(fields.start_time_ms)
+        .bind_optional(fields.end_time_ms)
+        .bind_optional_blob(fields.progress_blob)
+        .bind_optional_blob(fields.error_blob)
+        .bind_optional_blob(fields.report_blob)
+        .bind_optional(fields.attempts)
+        .bind_text(id)
+        .bind_states(from);
+    updated = single_record(stmt);
+  }
+  if (updated && !updated->parent_job_id.empty()) refresh_parent_locked(updated->parent_job_id);
+  txn.commit();
+  return updated;
 }
 
 bool JobStore::update_progress(const std::string& id, std::int64_t revision,
@@ -555,7 +789,7 @@ RecoveryReport JobStore::recover_interrupted(int max_attempts, std::int64_t now_
   {
     Statement requeue(db_,
                       "UPDATE jobs SET state = ?, revision = revision + 1 "
-                      "WHERE state = ? AND attempts < ? RETURNING seq, id",
+                      "WHERE state = ? AND attempts < ? AND is_sweep = 0 RETURNING seq, id",
                       "requeue interrupted jobs");
     requeue.bind(JobState::kQueued).bind(JobState::kRunning).bind(static_cast<std::int64_t>(max_attempts));
     report.requeued = returned_ids(requeue);
@@ -564,7 +798,7 @@ RecoveryReport JobStore::recover_interrupted(int max_attempts, std::int64_t now_
     // Every job still RUNNING here has used up its attempts.
     Statement fail(db_,
                    "UPDATE jobs SET state = ?, revision = revision + 1, end_time_ms = ?, error = ? "
-                   "WHERE state = ? RETURNING seq, id",
+                   "WHERE state = ? AND is_sweep = 0 RETURNING seq, id",
                    "fail exhausted jobs");
     fail.bind(JobState::kFailed).bind(now_ms).bind_blob(failed_error_blob).bind(JobState::kRunning);
     report.failed = returned_ids(fail);
@@ -574,13 +808,25 @@ RecoveryReport JobStore::recover_interrupted(int max_attempts, std::int64_t now_
     // running the job again.
     Statement cancel(db_,
                      "UPDATE jobs SET state = ?, revision = revision + 1, end_time_ms = ?, error = ? "
-                     "WHERE state = ? RETURNING seq, id",
+                     "WHERE state = ? AND is_sweep = 0 RETURNING seq, id",
                      "cancel interrupted jobs");
     cancel.bind(JobState::kCancelled)
         .bind(now_ms)
         .bind_blob(cancelled_error_blob)
         .bind(JobState::kCancelling);
     report.cancelled = returned_ids(cancel);
+  }
+  {
+    // Sweep parents are left out above (they run nothing): each one that
+    // has not ended is derived again from its children as they are now.
+    std::vector<std::string> parents;
+    {
+      Statement open(db_, "SELECT id FROM jobs WHERE is_sweep = 1 AND state IN (?, ?, ?) ORDER BY seq",
+                     "read open sweeps");
+      open.bind(JobState::kQueued).bind(JobState::kRunning).bind(JobState::kCancelling);
+      while (open.step()) parents.push_back(open.column_text(0));
+    }
+    for (const auto& id : parents) refresh_parent_locked(id);
   }
   txn.commit();
   return report;

@@ -2,6 +2,12 @@
 // versioned (PRAGMA user_version) and migrated at open. Knows nothing of
 // protobuf or gRPC: the job manager stores its messages as opaque blobs.
 //
+// Sweeps: a sweep parent (is_sweep) is never claimed by a worker; its
+// children are ordinary jobs with parent_job_id set. The parent's state is
+// derived from its children's states, in the same transaction as every
+// change of a child's state (claim, transition, recovery, cancel), so the
+// two can never disagree, not even across a crash.
+//
 // Thread safety: one JobStore is shared by all threads of the server; every
 // method takes an internal mutex (SQLite connections are not to be used
 // from two threads at once). Claims and transitions are single UPDATE ...
@@ -52,7 +58,12 @@ struct JobRecord {
   std::string progress_blob;    // opaque (serialized sonodem.v1.Progress)
   std::string error_blob;       // opaque (serialized sonodem.v1.ErrorStatus)
   std::string report_blob;      // opaque (effects, warnings: serialized)
-  std::string result_file;      // file name inside the data dir
+  std::string result_file;      // file name inside the data dir; "" for a sweep parent
+  // Sweeps (schema 2).
+  bool is_sweep = false;        // a sweep parent: runs nothing, follows its children
+  std::string parent_job_id;    // a sweep child: its parent; "" = none
+  std::int64_t sweep_index = 0; // a sweep child: its place in the sweep, 0-based
+  std::string sweep_point_blob; // a sweep child: its swept values (opaque)
 };
 
 struct NewJob {
@@ -65,6 +76,24 @@ struct NewJob {
 struct InsertResult {
   JobRecord job;
   bool inserted = false;        // false: request_id existed, job is that one
+};
+
+struct NewSweepChild {
+  NewJob job;                   // request_id is ignored (only the parent has one)
+  std::string sweep_point_blob;
+};
+
+struct SweepInsertResult {
+  JobRecord parent;
+  std::vector<JobRecord> children;  // in sweep_index order
+  bool inserted = false;            // false: request_id existed; these are that sweep's
+};
+
+struct SweepCancelResult {
+  JobRecord parent;
+  // Children that were RUNNING and are now CANCELLING: their workers must
+  // be told to stop. QUEUED children are CANCELLED at once.
+  std::vector<std::string> stopping;
 };
 
 // Fields a transition may set; unset optionals leave the column alone.
@@ -85,7 +114,7 @@ struct RecoveryReport {
 
 class JobStore {
  public:
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
 
   // Opens or creates the database; sets WAL, busy_timeout, foreign keys;
   // migrates an older schema; refuses (StoreError) a newer one.
@@ -104,13 +133,32 @@ class JobStore {
   std::optional<JobRecord> get(const std::string& id);
   std::optional<JobRecord> find_by_request_id(const std::string& request_id);
 
-  // Atomically takes the oldest QUEUED job: RUNNING, attempts + 1,
-  // start_time_ms = now, revision + 1. nullopt when none is queued.
+  // Inserts a sweep in one transaction: the parent (QUEUED, is_sweep, no
+  // result file) and its children (QUEUED, parent_job_id, sweep_index 0..n-1
+  // in the order given, result_file "<id>.h5"). A used request_id inserts
+  // nothing and returns that job and its children with inserted = false.
+  // Throws StoreError for an empty child list.
+  SweepInsertResult insert_sweep(const NewJob& parent, const std::vector<NewSweepChild>& children);
+  // A parent's children in sweep_index order (empty for any other job).
+  std::vector<JobRecord> children(const std::string& parent_id);
+  // Cancels a sweep in one transaction: the parent becomes CANCELLING (its
+  // error set to parent_error_blob), QUEUED children CANCELLED
+  // (child_error_blob, end time now), RUNNING children CANCELLING; the
+  // parent is CANCELLED as soon as no child is left running. A parent that
+  // has ended is returned as it is. nullopt: no such job, or not a sweep.
+  std::optional<SweepCancelResult> cancel_sweep(const std::string& parent_id, std::int64_t now_ms,
+                                                const std::string& child_error_blob,
+                                                const std::string& parent_error_blob);
+
+  // Atomically takes the oldest QUEUED job that is not a sweep parent:
+  // RUNNING, attempts + 1, start_time_ms = now, revision + 1 (and its
+  // parent's state follows). nullopt when none is queued.
   std::optional<JobRecord> claim_next(std::int64_t now_ms);
 
   // Compare-and-set of the state: applies only if the current state is one
   // of `from`; revision + 1. Returns the updated record, or nullopt (job
-  // missing or in another state).
+  // missing or in another state, or a sweep parent: its state is derived).
+  // A sweep child's parent follows in the same transaction.
   std::optional<JobRecord> transition(const std::string& id, const std::vector<JobState>& from,
                                       JobState to, const TransitionFields& fields = {});
   // Stores the latest progress (no state change); revision is set to the
@@ -127,11 +175,18 @@ class JobStore {
   // At server start: jobs left RUNNING by a crash go back to QUEUED if their
   // attempts < max_attempts, else FAILED with failed_error_blob; jobs left
   // CANCELLING become CANCELLED. end_time_ms = now for those that end.
+  // Then every sweep parent that has not ended is derived again from its
+  // children.
   RecoveryReport recover_interrupted(int max_attempts, std::int64_t now_ms,
                                      const std::string& failed_error_blob,
                                      const std::string& cancelled_error_blob);
 
  private:
+  // Derives a sweep parent's state, start and end time from its children
+  // and raises its revision (a child changed); inside the caller's
+  // transaction, with mutex_ held. An ended parent is left alone.
+  void refresh_parent_locked(const std::string& parent_id);
+
   std::mutex mutex_;
   sqlite3* db_ = nullptr;
 };

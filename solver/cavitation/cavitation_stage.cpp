@@ -246,49 +246,65 @@ void CavitationStage::run(ResultSink& sink, RunControl& control, RunReport& repo
   auto last_progress = Clock::now();
   double peak_pressure = 0;
   std::int64_t step = 0;
-  for (;; ++step) {
-    const double t = solver.time_s();
-    if (t >= next_sample - 0.5 * dt || step == steps) {
-      sample_probes(t);
-      next_sample += sample_every;
-    }
-    while (next_snapshot < snapshots.size() && t >= snapshots[next_snapshot] - 0.5 * dt) {
-      snapshot(step, t);
-      ++next_snapshot;
-    }
-    // The DEM's pulse: dR/dt at every acoustic step (the DEM step is far
-    // shorter, so it interpolates this rather than the sampled series).
-    for (std::size_t q = 0; q < trace_time_.size(); ++q) {
-      const auto& probe = probes_[first_trace_ + q];
-      trace_time_[q].push_back(t);
-      trace_velocity_[q].push_back(probe.bubble_cell >= 0
-                                       ? bubbles_->wall_velocity()[static_cast<std::size_t>(probe.bubble_cell)]
-                                       : 0.0);
-      const acoustic::ProbeValue v = solver.probe(probe.r_m, probe.z_m);
-      trace_vr_[q].push_back(v.velocity_r_m_s);
-      trace_vz_[q].push_back(v.velocity_z_m_s);
-    }
-    if (step == steps) break;
-    solver.step(bubbles_ ? &hook : nullptr);
-    if (step % 64 == 0) {
-      peak_pressure = std::max(peak_pressure, check_finite(solver.time_s()));
-      if (control.stop_requested()) {
-        report.cancelled = true;
-        break;
+  try {
+    for (;; ++step) {
+      const double t = solver.time_s();
+      if (t >= next_sample - 0.5 * dt || step == steps) {
+        sample_probes(t);
+        next_sample += sample_every;
       }
-      if (control.on_progress && Clock::now() - last_progress > std::chrono::duration<double>(control.progress_interval_s)) {
-        last_progress = Clock::now();
-        ProgressSample s;
-        s.stage = "acoustic";
-        s.fraction = solver.time_s() / end;
-        s.sim_time_s = solver.time_s();
-        s.wall_time_s = std::chrono::duration<double>(last_progress - started).count();
-        s.eta_s = s.fraction > 0 ? s.wall_time_s * (1 - s.fraction) / s.fraction : 0;
-        s.observables = {{"max_pressure_pa", peak_pressure}};
-        if (!probes_.empty()) s.observables.emplace_back(probes_.front().name + ".pressure", solver.probe(probes_.front().r_m, probes_.front().z_m).pressure_pa);
-        control.on_progress(s);
+      while (next_snapshot < snapshots.size() && t >= snapshots[next_snapshot] - 0.5 * dt) {
+        snapshot(step, t);
+        ++next_snapshot;
+      }
+      // The DEM's pulse: dR/dt at every acoustic step (the DEM step is far
+      // shorter, so it interpolates this rather than the sampled series).
+      for (std::size_t q = 0; q < trace_time_.size(); ++q) {
+        const auto& probe = probes_[first_trace_ + q];
+        trace_time_[q].push_back(t);
+        trace_velocity_[q].push_back(probe.bubble_cell >= 0
+                                         ? bubbles_->wall_velocity()[static_cast<std::size_t>(probe.bubble_cell)]
+                                         : 0.0);
+        const acoustic::ProbeValue v = solver.probe(probe.r_m, probe.z_m);
+        trace_vr_[q].push_back(v.velocity_r_m_s);
+        trace_vz_[q].push_back(v.velocity_z_m_s);
+      }
+      if (step == steps) break;
+      solver.step(bubbles_ ? &hook : nullptr);
+      if (step % 64 == 0) {
+        peak_pressure = std::max(peak_pressure, check_finite(solver.time_s()));
+        if (control.stop_requested()) {
+          report.cancelled = true;
+          break;
+        }
+        if (control.on_progress && Clock::now() - last_progress > std::chrono::duration<double>(control.progress_interval_s)) {
+          last_progress = Clock::now();
+          ProgressSample s;
+          s.stage = "acoustic";
+          s.fraction = solver.time_s() / end;
+          s.sim_time_s = solver.time_s();
+          s.wall_time_s = std::chrono::duration<double>(last_progress - started).count();
+          s.eta_s = s.fraction > 0 ? s.wall_time_s * (1 - s.fraction) / s.fraction : 0;
+          s.observables = {{"max_pressure_pa", peak_pressure}};
+          if (!probes_.empty()) s.observables.emplace_back(probes_.front().name + ".pressure", solver.probe(probes_.front().r_m, probes_.front().z_m).pressure_pa);
+          control.on_progress(s);
+        }
       }
     }
+  } catch (const SolverError&) {
+    // Partial results: the probe samples taken before the failure still
+    // reach the sink (the caller finishes it with the error), cut at the
+    // first non-finite value so that NaN never reaches a result file.
+    std::size_t keep = times.empty() ? 0 : times.front().size();
+    for (const auto& column : values) {
+      for (std::size_t i = 0; i < std::min(keep, column.size()); ++i) {
+        if (!std::isfinite(column[i])) keep = i;
+      }
+    }
+    for (auto& t : times) t.resize(std::min(keep, t.size()));
+    for (auto& column : values) column.resize(std::min(keep, column.size()));
+    flush_probes();
+    throw;
   }
   flush_probes();
   check_finite(solver.time_s());

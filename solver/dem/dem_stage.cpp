@@ -220,6 +220,9 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
   for (auto& t : sim_time) t.store(0.0);
   std::vector<double> max_overlap(count, 0.0);
   std::vector<std::int64_t> steps(count, 0);
+  // One entry per cluster; a cluster belongs to exactly one system, so the
+  // workers write disjoint entries.
+  std::vector<ClusterOutcome> outcomes(clusters_.size());
   std::atomic<bool> abort{false};
   std::atomic<std::size_t> next{0};
   std::mutex sink_mutex, error_mutex;
@@ -232,7 +235,7 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
       const std::size_t k = next.fetch_add(1);
       if (k >= count) break;
       try {
-        run_system(k, sink, control, sink_mutex, sim_time[k], abort, max_overlap[k], steps[k]);
+        run_system(k, sink, control, sink_mutex, sim_time[k], abort, max_overlap[k], steps[k], outcomes);
       } catch (...) {
         std::lock_guard lock(error_mutex);
         if (!error) error = std::current_exception();
@@ -283,6 +286,28 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
   report.summary["dem.time_step_s"] = time_step_s_;
   report.summary["dem.steps"] = static_cast<double>(total_steps);
   report.summary["dem.max_overlap_ratio"] = overlap;
+  // Over all clusters (the explicit particles count as one): the numbers a
+  // sweep's summary table compares.
+  {
+    double d_agg_sum = 0, d_agg_max = 0, broken = 0, first_breakup = -1;
+    std::size_t analysed = 0;
+    for (const auto& o : outcomes) {
+      if (!o.analysed) continue;
+      ++analysed;
+      d_agg_sum += o.final_d_agg;
+      d_agg_max = std::max(d_agg_max, o.final_d_agg);
+      if (o.final_subclusters > o.initial_subclusters) broken += 1;
+      if (o.breakup_time_s >= 0 && (first_breakup < 0 || o.breakup_time_s < first_breakup)) {
+        first_breakup = o.breakup_time_s;
+      }
+    }
+    if (analysed > 0) {
+      report.summary["dem.d_agg_final_mean"] = d_agg_sum / static_cast<double>(analysed);
+      report.summary["dem.d_agg_final_max"] = d_agg_max;
+      report.summary["dem.clusters_broken"] = broken;
+      if (first_breakup >= 0) report.summary["dem.breakup_time_first_s"] = first_breakup;
+    }
+  }
   report.stage_wall_time_s["dem"] = std::chrono::duration<double>(Clock::now() - started).count();
   if (control.stop_requested()) {
     report.cancelled = true;
@@ -294,7 +319,7 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
 
 void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& control, std::mutex& sink_mutex,
                           std::atomic<double>& sim_time, std::atomic<bool>& abort, double& max_overlap_ratio,
-                          std::int64_t& steps) {
+                          std::int64_t& steps, std::vector<ClusterOutcome>& outcomes) {
   const System& spec = systems_[index];
   DemSettings settings;
   settings.time_step_s = time_step_s_;
@@ -377,6 +402,14 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
       b.d_agg.push_back(d_agg);
       b.count.push_back(sub.count);
       b.largest.push_back(sub.largest);
+      ClusterOutcome& o = outcomes[static_cast<std::size_t>(spec.clusters[k])];
+      if (!o.analysed) {
+        o.analysed = true;
+        o.initial_subclusters = sub.count;
+      }
+      if (o.breakup_time_s < 0 && sub.count > o.initial_subclusters) o.breakup_time_s = t;
+      o.final_subclusters = sub.count;
+      o.final_d_agg = d_agg;
       if (snapshot) {
         std::vector<double> pos, vel;
         for (int m : c.members) {
@@ -438,7 +471,22 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
       if (at_end) break;
       system.step<Normal, Tangential>(body_force);
       if (system.step_count() % kPollEverySteps == 0) {
-        check_finite();
+        try {
+          check_finite();
+        } catch (const SolverError&) {
+          // Keep what was sampled before the failure readable (the samples
+          // since the last poll may already hold NaN: cut them there).
+          for (auto& b : buffers) {
+            std::size_t keep = 0;
+            while (keep < b.time.size() && std::isfinite(b.d_agg[keep])) ++keep;
+            b.time.resize(keep);
+            b.d_agg.resize(keep);
+            b.count.resize(keep);
+            b.largest.resize(keep);
+          }
+          flush_buffers();
+          throw;
+        }
         sim_time.store(system.time_s());
         if (control.stop_requested() || abort.load()) break;
       }

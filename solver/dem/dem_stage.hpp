@@ -71,9 +71,19 @@ class DemStage {
   // Groups the clusters into systems that can touch, given how fast the
   // pulses can push a particle.
   void build_systems(double pulse_speed_m_s);
+  // How one cluster ended, for the run's summary (comparable across the
+  // children of a sweep): its D_agg and sub-cluster count at the last
+  // analysis, and when it first had more sub-clusters than at t = 0.
+  struct ClusterOutcome {
+    bool analysed = false;
+    double initial_subclusters = 0;
+    double final_subclusters = 0;
+    double final_d_agg = 0;
+    double breakup_time_s = -1;  // < 0: never more pieces than at the start
+  };
   void run_system(std::size_t index, ResultSink& sink, RunControl& control, std::mutex& sink_mutex,
                   std::atomic<double>& sim_time, std::atomic<bool>& abort, double& max_overlap_ratio,
-                  std::int64_t& steps);
+                  std::int64_t& steps, std::vector<ClusterOutcome>& outcomes);
 
   Scene scene_;
   std::vector<PulseSignal> traces_;  // per cluster, or empty

@@ -200,7 +200,9 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
     control.on_progress = report_progress;
     report.sim_time_reached_s = e.sim_time_s();
     sink.finish(report, e.what());
-    throw;
+    SolverError failed = e;
+    failed.attach_report(report);
+    throw failed;
   }
   control.on_progress = report_progress;
   sink.finish(report, "");

@@ -4,8 +4,11 @@
 // in its results.
 #pragma once
 
+#include <memory>
 #include <stdexcept>
 #include <string>
+
+#include "run/result_sink.hpp"
 
 namespace sonodem {
 
@@ -14,9 +17,15 @@ class SolverError : public std::runtime_error {
   SolverError(const std::string& message, double sim_time_s)
       : std::runtime_error(message), sim_time_s_(sim_time_s) {}
   double sim_time_s() const { return sim_time_s_; }
+  // run_simulation attaches what the run reported up to the failure
+  // (effects, warnings, the finished stages' summaries), so that the caller
+  // can keep it with the failed job; empty where nothing was attached.
+  void attach_report(const RunReport& report) { report_ = std::make_shared<const RunReport>(report); }
+  RunReport partial_report() const { return report_ ? *report_ : RunReport{}; }
 
  private:
   double sim_time_s_;
+  std::shared_ptr<const RunReport> report_;  // shared: exceptions are copied
 };
 
 }  // namespace sonodem

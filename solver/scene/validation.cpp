@@ -203,6 +203,24 @@ void check_acoustic(const Scene& s, FieldViolations& out) {
   check_open_low(out, "sonotrode.frequency_hz", so.frequency_hz, 0.0, 1e7);
   check_range(out, "sonotrode.amplitude_m", so.amplitude_m, 0.0, 1e-3);
   check_range(out, "bubbles.number_density_per_m3", s.bubbles.number_density_per_m3, 0.0, 1e18);
+  // The bubble field is a dilute bubbly liquid (the melt's rho c^2, each
+  // bubble alone in an unbounded melt): at a void fraction of 0.1 at rest
+  // the bubbles are 3.5 R0 apart. Beyond it the model means nothing, and
+  // the cells' stiff local feedback makes the run crawl (at the old limit
+  // 1e18 /m3, phi = 4e3 for R0 = 10 um: on a 5 mm grid no progress in 15 s
+  // and a stop request still unanswered 45 s later).
+  if (s.effects.bubbles != "off" && s.bubbles.number_density_per_m3 > 0 &&
+      finite_positive(s.bubbles.equilibrium_radius_m)) {
+    constexpr double kMaxVoidFraction = 0.1;
+    const double r0 = s.bubbles.equilibrium_radius_m;
+    const double bubble_volume = 4.0 / 3.0 * std::numbers::pi * r0 * r0 * r0;
+    if (s.bubbles.number_density_per_m3 * bubble_volume > kMaxVoidFraction) {
+      out.push_back({"bubbles.number_density_per_m3", text(s.bubbles.number_density_per_m3),
+                     fmt::format("[0, {:.4g}] for equilibrium_radius_m = {}", kMaxVoidFraction / bubble_volume, r0),
+                     fmt::format("void fraction 4/3 pi n0 R0^3 = {:.3g}; the bubble field is valid up to {}",
+                                 s.bubbles.number_density_per_m3 * bubble_volume, kMaxVoidFraction)});
+    }
+  }
 
   const AcousticNumerics& n = s.numerics.acoustic;
   check_range(out, "numerics.acoustic.grid_spacing_m", n.grid_spacing_m, 1e-5, 0.1);
