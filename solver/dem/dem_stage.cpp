@@ -111,7 +111,7 @@ DemStage::DemStage(const Scene& scene) : scene_(scene) {
     built.push_back(std::move(b));
   }
 
-  build_systems(max_pulse_speed(scene.pulse));
+  build_systems(std::vector<double>(built_.size(), max_pulse_speed(scene.pulse)));
 }
 
 void DemStage::set_pulse_traces(const std::vector<std::vector<double>>& time_s,
@@ -123,19 +123,22 @@ void DemStage::set_pulse_traces(const std::vector<std::vector<double>>& time_s,
   // Which clusters can meet depends on how far the pulses push: a particle
   // does not outrun the fluid, so no farther than the fluid's own path
   // integral of |U| dt (a collapse's brief km/s spike moves it little).
-  double farthest = 0;
+  // Each cluster has its own pulse, so its own reach: the clusters under
+  // the tip, whose pulses are strong, must not make the quiet ones far away
+  // share a system (one thread) with them.
+  std::vector<double> mean_speed;
   for (std::size_t c = 0; c < time_s.size(); ++c) {
     double path = 0;
     for (std::size_t k = 1; k < time_s[c].size(); ++k) {
       path += 0.5 * (std::abs(velocity_m_s[c][k]) + std::abs(velocity_m_s[c][k - 1])) * (time_s[c][k] - time_s[c][k - 1]);
     }
-    farthest = std::max(farthest, path);
+    mean_speed.push_back(path / scene_.end_time_s);
     traces_.push_back(PulseSignal::table(time_s[c], velocity_m_s[c]));
   }
-  build_systems(farthest / scene_.end_time_s);  // as a mean speed over the run
+  build_systems(mean_speed);
 }
 
-void DemStage::build_systems(double pulse_speed_m_s) {
+void DemStage::build_systems(const std::vector<double>& pulse_speed_m_s) {
   const Material material = dem_material(scene_);
   const double radius = scene_.particles.radius_m;
   const auto& built = built_;
@@ -143,20 +146,22 @@ void DemStage::build_systems(double pulse_speed_m_s) {
   const std::vector<ClusterInfo> declared = clusters_;
   systems_.clear();
   clusters_.clear();
-  // How far a particle can get in the run: no faster than the fluid pulse
-  // (drag pulls it towards the fluid speed) or its own initial speed.
-  double fastest = pulse_speed_m_s;
-  for (const auto& b : built) {
-    for (const auto& v : b.velocities) fastest = std::max(fastest, v.norm());
+  // How far a cluster's particles can get in the run: no faster than its
+  // fluid pulse (drag pulls them towards the fluid speed) or their own
+  // initial speed, with a factor 2 for what inertia and contacts add.
+  std::vector<double> travel(built.size());
+  for (std::size_t c = 0; c < built.size(); ++c) {
+    double fastest = pulse_speed_m_s.at(c);
+    for (const auto& v : built[c].velocities) fastest = std::max(fastest, v.norm());
+    travel[c] = 2.0 * fastest * scene_.end_time_s;
   }
-  const double travel = 2.0 * fastest * scene_.end_time_s;
   std::vector<int> parent(built.size());
   std::iota(parent.begin(), parent.end(), 0);
   for (std::size_t a = 0; a < built.size(); ++a) {
     for (std::size_t b = a + 1; b < built.size(); ++b) {
       const double gap = (built[a].info.centre_m - built[b].info.centre_m).norm() - built[a].extent -
                          built[b].extent;
-      if (gap <= 2 * travel + 4 * radius) parent[find_root(parent, a)] = find_root(parent, b);
+      if (gap <= travel[a] + travel[b] + 4 * radius) parent[find_root(parent, a)] = find_root(parent, b);
     }
   }
   std::vector<int> system_of_root(built.size(), -1);
@@ -225,6 +230,13 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
   std::vector<ClusterOutcome> outcomes(clusters_.size());
   std::atomic<bool> abort{false};
   std::atomic<std::size_t> next{0};
+  // Largest systems first (longest-processing-time order): a big system
+  // started last would leave the other threads idle at the end.
+  std::vector<std::size_t> order(count);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return systems_[a].particles.size() > systems_[b].particles.size();
+  });
   std::mutex sink_mutex, error_mutex;
   std::exception_ptr error;
 
@@ -232,8 +244,9 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
   std::atomic<int> workers_done{0};
   auto worker = [&] {
     while (!abort.load()) {
-      const std::size_t k = next.fetch_add(1);
-      if (k >= count) break;
+      const std::size_t slot = next.fetch_add(1);
+      if (slot >= count) break;
+      const std::size_t k = order[slot];
       try {
         run_system(k, sink, control, sink_mutex, sim_time[k], abort, max_overlap[k], steps[k], outcomes);
       } catch (...) {

@@ -68,9 +68,9 @@ class DemStage {
     std::vector<double> radii;
     double extent = 0;  // farthest particle surface from the centre
   };
-  // Groups the clusters into systems that can touch, given how fast the
-  // pulses can push a particle.
-  void build_systems(double pulse_speed_m_s);
+  // Groups the clusters into systems that can touch, given how fast each
+  // cluster's pulse can push its particles (one mean speed per cluster).
+  void build_systems(const std::vector<double>& pulse_speed_m_s);
   // How one cluster ended, for the run's summary (comparable across the
   // children of a sweep): its D_agg and sub-cluster count at the last
   // analysis, and when it first had more sub-clusters than at t = 0.
