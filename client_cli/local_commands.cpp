@@ -19,7 +19,9 @@
 #include "sweep_cli.hpp"
 #include "run/simulation.hpp"
 #include "run/solver_error.hpp"
+#include "io/cost_estimate_codec.hpp"
 #include "scene/cost_estimate.hpp"
+#include "scene/expected_error.hpp"
 #include "sonodem/v1/job_service.pb.h"
 
 namespace sonodem::cli {
@@ -90,17 +92,17 @@ io::PreparedScene prepare_or_throw(const v1::Scene& scene, const std::string& fi
 // The threads `run` uses by default (all cores), for the cost estimate.
 int validate_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
 
-// The cost estimate (solver/scene/cost_estimate.hpp) as JSON: stable keys.
-std::string cost_estimate_json(const CostEstimate& e) {
-  return fmt::format(
-      "{{\"acoustic_cells\": {}, \"acoustic_steps\": {}, \"bubble_cells\": {}, \"bubble_substeps\": {:.6g}, "
-      "\"single_bubble_steps\": {:.6g}, \"dem_particles\": {}, \"dem_contacts\": {}, \"dem_clusters\": {}, "
-      "\"dem_systems\": {}, \"dem_steps\": {}, \"memory_bytes\": {:.6g}, \"threads\": {}, "
-      "\"acoustic_wall_s\": {:.6g}, \"bubble_wall_s\": {:.6g}, \"single_bubble_wall_s\": {:.6g}, "
-      "\"dem_wall_s\": {:.6g}, \"total_wall_s\": {:.6g}}}",
-      e.acoustic_cells, e.acoustic_steps, e.bubble_cells, e.bubble_substeps, e.single_bubble_steps, e.dem_particles,
-      e.dem_contacts, e.dem_clusters, e.dem_systems, e.dem_steps, e.memory_bytes, e.threads, e.acoustic_wall_s,
-      e.bubble_wall_s, e.single_bubble_wall_s, e.dem_wall_s, e.total_wall_s);
+// The cost estimate and the expected errors, as the API's message (the
+// same JSON as SubmitJob's response through Protobuf's JSON mapping).
+v1::CostEstimate cost_of(const Scene& resolved) {
+  return io::to_proto(estimate_cost(resolved, validate_threads()), expected_errors(resolved));
+}
+
+std::string describe_expected_errors(const Scene& resolved) {
+  std::string out = "Expected error of these numerics (from the accuracy study's tables):\n";
+  for (const auto& e : expected_errors(resolved))
+    out += fmt::format("  {} = {}: {:.2g} ({})\n", e.knob, e.setting, e.error, e.measure);
+  return out;
 }
 
 }  // namespace
@@ -115,13 +117,13 @@ int cmd_validate(const GlobalOptions& g, const std::string& file) {
     fmt::print("{{\"valid\": {}, \"violations\": {}, \"validated_scene\": {}, \"cost_estimate\": {}}}\n",
                prepared.violations.empty() ? "true" : "false", to_json(details, false),
                prepared.violations.empty() ? io::scene_to_json(prepared.validated, false) : "null",
-               prepared.violations.empty() ? cost_estimate_json(estimate_cost(prepared.resolved, validate_threads()))
-                                           : "null");
+               prepared.violations.empty() ? to_json(cost_of(prepared.resolved), false) : "null");
     return prepared.violations.empty() ? kExitOk : kExitInvalidScene;
   }
   prepare_or_throw(scene, file);
-  fmt::print(stderr, "{}: valid.\n{}The scene with every default filled in:\n", file,
-             describe_cost(estimate_cost(prepared.resolved, validate_threads())));
+  fmt::print(stderr, "{}: valid.\n{}{}The scene with every default filled in:\n", file,
+             describe_cost(estimate_cost(prepared.resolved, validate_threads())),
+             describe_expected_errors(prepared.resolved));
   fmt::print("{}", io::scene_to_json(prepared.validated, true));
   return kExitOk;
 }

@@ -938,6 +938,52 @@ KnobResult knob_dem_time_step(const StudyOptions& o) {
         cs.name, at_tenth, results.at(tenth).pieces, versus, chaos, fewest, most, smallest, largest,
         std::abs(at_tenth / ref.d_agg - 1), order));
   }
+  {
+    // At the breakup threshold one run per step says little (the outcome
+    // is chaotic): an ensemble of pulses that differ by less than any
+    // measurement could tell, per step, and the ensemble means compared.
+    const ClusterCase cs = cluster_cases().front();
+    const std::string name = "9 m/s threshold, ensemble of 6 pulses (x 1, 1 +- 1e-6, 1 +- 1e-5, 1 + 1e-4): mean D_agg";
+    const std::vector<double> nudges = {0.0, 1e-6, -1e-6, 1e-5, -1e-5, 1e-4};
+    const std::vector<double> ensemble = o.quick ? std::vector<double>{0.4, 0.3, 0.2, 0.1}
+                                                 : std::vector<double>{0.4, 0.3, 0.2, 0.1, 0.05};
+    struct Stats {
+      double mean = 0, lo = kInf, hi = 0, pieces_lo = kInf, pieces_hi = 0, largest_lo = kInf, largest_hi = 0, wall = 0;
+    };
+    std::vector<Stats> stats;
+    for (double fraction : ensemble) {
+      Stats st;
+      for (double nudge : nudges) {
+        const Scene s = cluster_scene(cs.pulse_m_s * (1 + nudge), cs.end_time_s, fraction, "jkr");
+        const auto t0 = Clock::now();
+        const ClusterResult c = run_cluster(s, 1);
+        st.wall += seconds_since(t0) / static_cast<double>(nudges.size());
+        st.mean += c.d_agg / static_cast<double>(nudges.size());
+        st.lo = std::min(st.lo, c.d_agg);
+        st.hi = std::max(st.hi, c.d_agg);
+        st.pieces_lo = std::min(st.pieces_lo, c.pieces);
+        st.pieces_hi = std::max(st.pieces_hi, c.pieces);
+        st.largest_lo = std::min(st.largest_lo, c.largest);
+        st.largest_hi = std::max(st.largest_hi, c.largest);
+      }
+      stats.push_back(st);
+    }
+    const Stats& ref = stats.back();
+    std::string summary;
+    for (std::size_t i = 0; i < ensemble.size(); ++i) {
+      const Stats& st = stats[i];
+      const std::string text = fmt::format("D_agg {:.4g} (range {:.4g}-{:.4g}), {:.0f}-{:.0f} pieces, largest {:.0f}-{:.0f}",
+                                           st.mean, st.lo, st.hi, st.pieces_lo, st.pieces_hi, st.largest_lo,
+                                           st.largest_hi);
+      add_row(name, ensemble[i], std::abs(st.mean / ref.mean - 1), st.wall, "|mean D_agg / mean D_agg,ref - 1|",
+              fmt::format("the ensemble at {:g} T_R", ensemble.back()), text + "; wall per run");
+      k.rows.back().is_reference = i + 1 == ensemble.size();
+      summary += fmt::format("{}{:g}: {}", summary.empty() ? "" : "; ", ensemble[i], text);
+    }
+    close_ladder(k.rows, k.rows.size() - ensemble.size(), kNaN);
+    k.findings.push_back(fmt::format("{}: {}; the spread of the reference ensemble is {:.1e} of its mean", name,
+                                     summary, (ref.hi - ref.lo) / ref.mean));
+  }
   return k;
 }
 

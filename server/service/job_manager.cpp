@@ -6,11 +6,14 @@
 #include <algorithm>
 #include <charconv>
 
+#include "io/cost_estimate_codec.hpp"
 #include "io/hdf5_result_writer.hpp"
 #include "io/scene_codec.hpp"
 #include "io/sweep.hpp"
 #include "run/simulation.hpp"
 #include "run/solver_error.hpp"
+#include "scene/cost_estimate.hpp"
+#include "scene/expected_error.hpp"
 
 namespace sonodem::service {
 namespace {
@@ -119,6 +122,8 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& request) {
   }
   v1::SubmitJobResponse response;
   *response.mutable_validated_scene() = prepared.validated;
+  *response.mutable_cost_estimate() =
+      io::to_proto(estimate_cost(prepared.resolved, options_.threads_per_job), expected_errors(prepared.resolved));
   if (request.validate_only()) return response;
 
   check_request_id(request.request_id());
@@ -168,6 +173,11 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
   const std::string parent_json = io::scene_to_json(parent_scene, /*pretty=*/false);
   v1::SubmitJobResponse response;
   *response.mutable_validated_scene() = parent_scene;
+  for (const auto& child : plan.children) {
+    io::accumulate(*response.mutable_cost_estimate(),
+                   io::to_proto(estimate_cost(child.prepared.resolved, options_.threads_per_job),
+                                expected_errors(child.prepared.resolved)));
+  }
   if (request.validate_only()) return response;
 
   check_request_id(request.request_id());
