@@ -11,6 +11,7 @@
 #include "interrupt.hpp"
 #include "io/acoustic_cache.hpp"
 #include "io/example_scenes.hpp"
+#include "io/job_trace.hpp"
 #include "io/hdf5_result_writer.hpp"
 #include "io/scene_codec.hpp"
 #include "io/sweep.hpp"
@@ -130,8 +131,12 @@ int cmd_validate(const GlobalOptions& g, const std::string& file) {
 
 int cmd_run(const GlobalOptions& g, const std::string& file, const std::string& out_path, int threads,
             const std::string& acoustic_cache_dir) {
-  const v1::Scene scene = load_scene(file);
+  v1::Scene scene = load_scene(file);
   if (io::has_sweep(scene)) throw CliError(kExitUsage, embedded_sweep_refusal(file, "the sweep in the scene file"));
+  // A pulse from an earlier run's result file (pulse.job_trace.result_file).
+  if (const auto problem = io::resolve_job_trace(scene, nullptr, /*allow_result_file=*/true)) {
+    throw CliError(kExitInvalidScene, fmt::format("{}: invalid scene: {}", file, io::describe({*problem})));
+  }
   const io::PreparedScene prepared = prepare_or_throw(scene, file);
 
   install_interrupt_handler();

@@ -31,7 +31,7 @@
 namespace sonodem::io {
 
 // Bump when the acoustic stage's results change for the same inputs.
-inline constexpr const char* kAcousticStageVersion = "sonodem-acoustic-1";
+inline constexpr const char* kAcousticStageVersion = "sonodem-acoustic-2";
 
 // The key of a validated scene (every default explicit, see
 // scene_codec.hpp's PreparedScene::validated).

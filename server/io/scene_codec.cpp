@@ -159,6 +159,7 @@ Scene scene_from_proto(const v1::Scene& p) {
       s.pulse.table_time_s.assign(pulse.table().time_s().begin(), pulse.table().time_s().end());
       s.pulse.table_velocity_m_s.assign(pulse.table().velocity_m_s().begin(), pulse.table().velocity_m_s().end());
       break;
+    case v1::Pulse::kJobTrace:  // resolved into a table before this (io/job_trace.hpp); prepare() refuses it
     case v1::Pulse::SIGNAL_NOT_SET:
       break;
   }
@@ -332,10 +333,17 @@ v1::Scene scene_to_proto(const Scene& s) {
 
 PreparedScene prepare(const v1::Scene& scene) {
   PreparedScene out;
+  if (scene.pulse().signal_case() == v1::Pulse::kJobTrace) {
+    out.violations.push_back({"pulse.job_trace", "unresolved", "a table (resolved from the named job's results)",
+                              "the server, or `sonodem run` for a result_file, reads the trace before validation"});
+    return out;
+  }
   out.resolved = scene_from_proto(scene);
   out.violations = prepare_scene(out.resolved);
   if (out.violations.empty()) {
     out.validated = scene_to_proto(out.resolved);
+    if (scene.pulse().has_table() && !scene.pulse().table().source().empty())
+      out.validated.mutable_pulse()->mutable_table()->set_source(scene.pulse().table().source());
     out.canonical_json = scene_to_json(out.validated, /*pretty=*/false);
   }
   return out;

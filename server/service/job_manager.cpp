@@ -8,6 +8,7 @@
 
 #include "io/cost_estimate_codec.hpp"
 #include "io/hdf5_result_writer.hpp"
+#include "io/job_trace.hpp"
 #include "io/scene_codec.hpp"
 #include "io/sweep.hpp"
 #include "run/simulation.hpp"
@@ -110,8 +111,28 @@ void JobManager::check_request_id(const std::string& request_id) {
   }
 }
 
-v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& request) {
+v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
   if (draining()) throw ServiceError(ErrorCode::kUnavailable, "the server is shutting down");
+  // A pulse from another job's results becomes the table it names first,
+  // so the stored scene never depends on that job again.
+  v1::SubmitJobRequest request = original;
+  const io::JobResultLocator locate = [this](const std::string& job_id,
+                                             std::string& why) -> std::optional<std::filesystem::path> {
+    const auto record = store_.get(job_id);
+    if (!record) {
+      why = "no such job";
+      return std::nullopt;
+    }
+    if (record->state != JobState::kSucceeded || record->result_file.empty()) {
+      why = fmt::format("{} has not succeeded", job_id);
+      return std::nullopt;
+    }
+    return options_.data_dir / record->result_file;
+  };
+  if (const auto problem = io::resolve_job_trace(*request.mutable_scene(), locate, /*allow_result_file=*/false)) {
+    throw ServiceError(ErrorCode::kInvalidArgument, fmt::format("invalid scene: {}", io::describe({*problem})),
+                       {*problem});
+  }
   if (io::has_sweep(request.scene(), request.sweep())) return submit_sweep(request);
   io::PreparedScene prepared = io::prepare(request.scene());
   if (!prepared.violations.empty()) {

@@ -139,6 +139,9 @@ void CavitationStage::declare_outputs(ResultSink& sink) {
       p.series.push_back(sink.declare_series(p.name, "wall_mach", "1"));
     }
   }
+  trace_series_.clear();
+  for (std::size_t q = first_trace_; q < probes_.size(); ++q)
+    trace_series_.push_back(sink.declare_series(probes_[q].name, "pulse_velocity", "m/s"));
   if (table_point_) {
     const std::string& group = probes_.at(first_trace_ + *table_point_).name;
     table_valley_ = sink.declare_series(group, "dr_dt_valley", "m/s");
@@ -329,6 +332,9 @@ void CavitationStage::run(ResultSink& sink, RunControl& control, RunReport& repo
           scene_.effects.bubbles, bubbles_->cells_out_of_validity(), cells.size(), worst, limit,
           bubbles_->first_out_of_validity_time_s()));
     }
+  }
+  for (std::size_t q = 0; q < trace_series_.size() && q < trace_time_.size(); ++q) {
+    if (!trace_time_[q].empty()) sink.append(trace_series_[q], trace_time_[q], trace_velocity_[q]);
   }
   if (table_point_ && !trace_time_.empty()) {
     // Wiggles below 1% of the trace's range are not valleys or peaks.

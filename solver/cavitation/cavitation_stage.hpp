@@ -73,6 +73,10 @@ class CavitationStage {
   std::vector<std::vector<double>> trace_time_, trace_velocity_, trace_vr_, trace_vz_;
   std::optional<std::size_t> table_point_;
   SeriesId table_valley_ = 0, table_peak_ = 0, table_swing_ = 0;
+  // Per trace point: dR/dt at every acoustic step, the pulse its cluster's
+  // DEM follows (the sampled wall_velocity misses the collapse spikes), so
+  // another job can take it as its pulse (pulse.job_trace).
+  std::vector<SeriesId> trace_series_;
   SeriesId field_pressure_ = 0, field_radius_ = 0, field_void_ = 0, field_mach_ = 0;
 };
 

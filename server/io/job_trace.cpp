@@ -1,0 +1,63 @@
+#include "io/job_trace.hpp"
+
+#include <fmt/format.h>
+
+#include "io/hdf5_result_reader.hpp"
+
+namespace sonodem::io {
+
+std::optional<FieldViolation> resolve_job_trace(v1::Scene& scene, const JobResultLocator& locate,
+                                                bool allow_result_file) {
+  if (scene.pulse().signal_case() != v1::Pulse::kJobTrace) return std::nullopt;
+  const v1::JobTrace trace = scene.pulse().job_trace();
+  const std::string series = trace.series().empty() ? "cluster_0001/pulse_velocity" : trace.series();
+  std::filesystem::path file;
+  std::string source;
+  if (!trace.job_id().empty() && !trace.result_file().empty()) {
+    return FieldViolation{"pulse.job_trace", "job_id and result_file", "one of them", ""};
+  }
+  if (!trace.job_id().empty()) {
+    if (!locate) {
+      return FieldViolation{"pulse.job_trace.job_id", trace.job_id(), "a result_file (no server here)",
+                            "`sonodem run` reads a result file; submit to a server to name a job"};
+    }
+    std::string why;
+    const auto found = locate(trace.job_id(), why);
+    if (!found) return FieldViolation{"pulse.job_trace.job_id", trace.job_id(), "a job that SUCCEEDED", why};
+    file = *found;
+    source = trace.job_id();
+  } else if (!trace.result_file().empty()) {
+    if (!allow_result_file) {
+      return FieldViolation{"pulse.job_trace.result_file", trace.result_file(), "a job_id",
+                            "the server reads only its own jobs' results"};
+    }
+    file = trace.result_file();
+    source = trace.result_file();
+  } else {
+    return FieldViolation{"pulse.job_trace", "empty", "a job_id or a result_file", ""};
+  }
+
+  SeriesData data;
+  try {
+    Hdf5ResultReader reader(file);
+    data = reader.read_series(series);
+  } catch (const std::exception& e) {
+    return FieldViolation{"pulse.job_trace.series", series, fmt::format("a series of {}", source), e.what()};
+  }
+  if (data.unit != "m/s") {
+    return FieldViolation{"pulse.job_trace.series", series, "a velocity series (unit m/s)",
+                          fmt::format("its unit is '{}'", data.unit)};
+  }
+  if (data.time_s.size() < 2) {
+    return FieldViolation{"pulse.job_trace.series", series, "at least 2 samples",
+                          fmt::format("it has {}", data.time_s.size())};
+  }
+  v1::VelocityTable table;
+  for (double t : data.time_s) table.add_time_s(t);
+  for (double v : data.value) table.add_velocity_m_s(v);
+  table.set_source(source + ":" + series);
+  *scene.mutable_pulse()->mutable_table() = std::move(table);  // replaces the job_trace (one of)
+  return std::nullopt;
+}
+
+}  // namespace sonodem::io
