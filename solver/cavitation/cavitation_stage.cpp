@@ -274,12 +274,15 @@ void CavitationStage::run(ResultSink& sink, RunControl& control, RunReport& repo
       }
       if (step == steps) break;
       solver.step(bubbles_ ? &hook : nullptr);
+      // A stop is honoured after every step (an atomic load; with violent
+      // collapses one step can take long), the finiteness check and
+      // progress every 64.
+      if (control.stop_requested()) {
+        report.cancelled = true;
+        break;
+      }
       if (step % 64 == 0) {
         peak_pressure = std::max(peak_pressure, check_finite(solver.time_s()));
-        if (control.stop_requested()) {
-          report.cancelled = true;
-          break;
-        }
         if (control.on_progress && Clock::now() - last_progress > std::chrono::duration<double>(control.progress_interval_s)) {
           last_progress = Clock::now();
           ProgressSample s;

@@ -174,6 +174,7 @@ void DemStage::build_systems(const std::vector<double>& pulse_speed_m_s) {
     System& sys = systems_[system_of_root[root]];
     ClusterInfo info = built[k].info;
     info.system = system_of_root[root];
+    info.assumed_reach_m = built[k].extent + travel[k];
     if (sys.clusters.empty()) sys.origin_m = built[k].info.centre_m;
     const int cluster_index = static_cast<int>(clusters_.size());
     for (std::size_t p = 0; p < built[k].positions.size(); ++p) {
@@ -314,6 +315,21 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
         first_breakup = o.breakup_time_s;
       }
     }
+    // The grouping into systems assumed each cluster's particles stay
+    // within its reach; clusters in different systems cannot touch only if
+    // that held. Say so when it did not (only the explicit particles, one
+    // system of their own, are exempt).
+    if (systems_.size() > 1) {
+      for (std::size_t c = 0; c < outcomes.size() && c < clusters_.size(); ++c) {
+        const auto& o = outcomes[c];
+        if (o.analysed && o.farthest_m > clusters_[c].assumed_reach_m) {
+          report.warnings.push_back(fmt::format(
+              "DEM: a particle of {} got {:.3g} m from its centre, beyond the {:.3g} m assumed when the clusters "
+              "were grouped into {} independent systems; contacts with another system's clusters were not computed",
+              clusters_[c].name, o.farthest_m, clusters_[c].assumed_reach_m, systems_.size()));
+        }
+      }
+    }
     if (analysed > 0) {
       report.summary["dem.d_agg_final_mean"] = d_agg_sum / static_cast<double>(analysed);
       report.summary["dem.d_agg_final_max"] = d_agg_max;
@@ -409,6 +425,9 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
       x.reserve(c.members.size());
       for (int m : c.members) x.push_back(p.position_m[m]);
       const double d_agg = analysis::aggregate_dispersion(x, scene_.particles.radius_m);
+      const Eigen::Vector3d centre = c.centre_m - spec.origin_m;
+      double farthest = 0;
+      for (const auto& xm : x) farthest = std::max(farthest, (xm - centre).norm());
       const auto sub = analysis::find_subclusters(static_cast<int>(c.members.size()), cluster_bonds[k]);
       auto& b = buffers[k];
       b.time.push_back(t);
@@ -423,6 +442,7 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
       if (o.breakup_time_s < 0 && sub.count > o.initial_subclusters) o.breakup_time_s = t;
       o.final_subclusters = sub.count;
       o.final_d_agg = d_agg;
+      o.farthest_m = std::max(o.farthest_m, farthest);
       if (snapshot) {
         std::vector<double> pos, vel;
         for (int m : c.members) {

@@ -47,6 +47,10 @@ class DemStage {
     Eigen::Vector3d centre_m;    // initial centre (pulse origin), absolute
     int system = 0;              // which DEM system it runs in
     std::vector<int> members;    // particle indices within that system
+    // How far from centre_m its particles may get, as assumed when the
+    // clusters were grouped into systems (its extent plus its reach); the
+    // run checks it and warns when a particle got farther.
+    double assumed_reach_m = 0;
     SeriesId d_agg = 0, subclusters = 0, largest_subcluster = 0;
     SeriesId position_frames = 0, velocity_frames = 0, label_frames = 0;
   };
@@ -80,6 +84,7 @@ class DemStage {
     double final_subclusters = 0;
     double final_d_agg = 0;
     double breakup_time_s = -1;  // < 0: never more pieces than at the start
+    double farthest_m = 0;       // the farthest any member got from centre_m (at the analyses)
   };
   void run_system(std::size_t index, ResultSink& sink, RunControl& control, std::mutex& sink_mutex,
                   std::atomic<double>& sim_time, std::atomic<bool>& abort, double& max_overlap_ratio,
