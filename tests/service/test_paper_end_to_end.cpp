@@ -15,28 +15,19 @@
 #include "io/hdf5_result_reader.hpp"
 #include "io/scene_codec.hpp"
 #include "service/server_process.hpp"
+#include "support/temp_dir.hpp"
 
 namespace sonodem::testing {
 namespace {
 
 const std::string kCli = SONODEM_CLI_BIN;
 
-struct TempDir {
-  std::filesystem::path path;
-  TempDir() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "sonodem-paper-XXXXXX").string();
-    path = mkdtemp(pattern.data());
-  }
-  ~TempDir() { std::filesystem::remove_all(path); }
-  std::string operator/(const std::string& name) const { return (path / name).string(); }
-};
+using test_support::is_png;
 
-bool is_png(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  char magic[8] = {};
-  in.read(magic, 8);
-  return std::string(magic, 8) == std::string("\x89PNG\r\n\x1a\n", 8);
-}
+// Each test's own temporary directory.
+struct TempDir : test_support::TempDir {
+  TempDir() : test_support::TempDir("sonodem-paper") {}
+};
 
 // The example as the CLI prints it, with a short end time and snapshots in
 // that window; everything else (54 clusters, the crucible, the numerics)

@@ -12,6 +12,7 @@
 #include "io/hdf5_result_reader.hpp"
 #include "io/scene_codec.hpp"
 #include "service/server_process.hpp"
+#include "support/temp_dir.hpp"
 
 namespace sonodem::testing {
 namespace {
@@ -367,14 +368,7 @@ TEST(Sweeps, KillNineMidSweepThenRestartKeepsParentAndChildrenConsistent) {
 
 TEST(Sweeps, CliSubmitSweepWaitsForTheParentAndEmbeddedRunRefuses) {
   ServerProcess server;
-  struct Dir {
-    std::filesystem::path path;
-    Dir() {
-      std::string pattern = (std::filesystem::temp_directory_path() / "sonodem-sweep-cli-XXXXXX").string();
-      path = mkdtemp(pattern.data());
-    }
-    ~Dir() { std::filesystem::remove_all(path); }
-  } dir;
+  const test_support::TempDir dir("sonodem-sweep-cli");
   const std::string scene_file = (dir.path / "pulse.json").string();
   std::ofstream(scene_file) << io::scene_to_json(pulse_scene());
   const std::string cli = "SONODEM_SERVER=" + server.address() + " " + kCli;
