@@ -11,6 +11,7 @@
 // of the measured quantity q on three levels at a constant ratio r (it
 // needs no reference at all), or, for a whole trace, the slope of the
 // errors of the three finest non-reference levels.
+#include "analysis/jkr_loop_energy.hpp"
 #include "study_knobs.hpp"
 
 #include <fmt/format.h>
@@ -682,28 +683,6 @@ double hertz_contact_time(const dem::PairProperties& p, double v) {
   return 2 * integral * delta_max / v;
 }
 
-// The energy one JKR loading-unloading cycle dissipates under displacement
-// control (formed at delta = 0, broken at delta_f): the integral of -P
-// over the stable branch from delta_f to 0, from the parametric JKR curve
-// (Simpson), independent of the code under test (as in tests/physics/
-// test_dem_dynamics.cpp).
-double jkr_loop_energy(double gamma, double r_star, double e_star) {
-  const double a0 = std::cbrt(9 * kPi * gamma * r_star * r_star / e_star);
-  auto force = [&](double a) {
-    return 4 * e_star * a * a * a / (3 * r_star) - 4 * std::sqrt(kPi * gamma * e_star * a * a * a);
-  };
-  const double a_f = a0 / std::pow(6.0, 2.0 / 3.0);
-  const double a_zero = std::cbrt(4 * kPi * gamma * r_star * r_star / e_star);
-  const int n = 20000;
-  const double h = (a_zero - a_f) / n;
-  auto integrand = [&](double a) {
-    const double d_delta = 2 * a / r_star - 0.5 * std::sqrt(4 * kPi * gamma / (e_star * a));
-    return -force(a) * d_delta;
-  };
-  double sum = integrand(a_f) + integrand(a_zero);
-  for (int i = 1; i < n; ++i) sum += (i % 2 ? 4 : 2) * integrand(a_f + i * h);
-  return sum * h / 3;
-}
 
 struct ImpactResult {
   double contact_time_s = kNaN;
@@ -857,7 +836,7 @@ KnobResult knob_dem_time_step(const StudyOptions& o) {
     const std::string name = "JKR impact (gamma 0.2) at 2x the capture speed: restitution";
     const dem::Material m = paper_material(0.2);
     const dem::PairProperties pair = paper_pair(m);
-    const double loss = jkr_loop_energy(0.2, pair.effective_radius_m, pair.effective_modulus_pa);
+    const double loss = analysis::jkr_loop_energy_j(0.2, pair.effective_radius_m, pair.effective_modulus_pa);
     const double v_capture = std::sqrt(2 * loss / pair.effective_mass_kg), v = 2 * v_capture;
     const double e_exact = std::sqrt(1 - 0.25);
     const double t_end = 40 * hertz_contact_time(pair, v);

@@ -9,6 +9,7 @@
 #include <numbers>
 #include <random>
 
+#include "analysis/jkr_loop_energy.hpp"
 #include "dem/cluster_builder.hpp"
 #include "dem/dem_system.hpp"
 #include "run/simulation.hpp"
@@ -76,40 +77,13 @@ TEST(DemDynamics, HertzImpactIsElasticWithHertzContactTime) {
   EXPECT_NEAR(separation_speed(sys) / v, 1.0, 1e-6);   // restitution 1 without damping
 }
 
-// The energy a JKR contact dissipates in one loading-unloading cycle under
-// displacement control: it forms at delta = 0 and is lost from the stable
-// branch between 0 and delta_f, so W = integral_{delta_f}^{0} (-P) ddelta.
-// Computed here from the parametric JKR curve of PHYSICS.md, independently
-// of the code under test.
-double jkr_loop_energy(double gamma, double r_star, double e_star) {
-  const double a0 = std::cbrt(9 * kPi * gamma * r_star * r_star / e_star);
-  auto delta = [&](double a) { return a * a / r_star - std::sqrt(4 * kPi * gamma * a / e_star); };
-  auto force = [&](double a) {
-    return 4 * e_star * a * a * a / (3 * r_star) - 4 * std::sqrt(kPi * gamma * e_star * a * a * a);
-  };
-  // delta_f lies at a_f = a0 / 6^(2/3) (where d(delta)/da = 0); delta = 0 at
-  // a = (4 pi gamma R*^2 / E*)^(1/3).
-  const double a_f = a0 / std::pow(6.0, 2.0 / 3.0);
-  const double a_zero = std::cbrt(4 * kPi * gamma * r_star * r_star / e_star);
-  // W = integral (-P) d(delta) = integral_{a_f}^{a_zero} -P(a) delta'(a) da (Simpson).
-  const int n = 20000;
-  const double h = (a_zero - a_f) / n;
-  auto integrand = [&](double a) {
-    const double d_delta = 2 * a / r_star - 0.5 * std::sqrt(4 * kPi * gamma / (e_star * a));
-    return -force(a) * d_delta;
-  };
-  double sum = integrand(a_f) + integrand(a_zero);
-  for (int k = 1; k < n; ++k) sum += (k % 2 ? 4 : 2) * integrand(a_f + k * h);
-  (void)delta;
-  return sum * h / 3;
-}
 
 TEST(DemDynamics, AdhesiveImpactFollowsTheJkrEnergyBalance) {
   const double gamma = 0.2, r = 5e-6;
   const Material m = paper_material(gamma);
   const double e_star = 450e9 / (2 * (1 - 0.185 * 0.185));
   const double m_star = sphere_mass(r, 2600) / 2;
-  const double loss = jkr_loop_energy(gamma, r / 2, e_star);
+  const double loss = analysis::jkr_loop_energy_j(gamma, r / 2, e_star);
   // Capture velocity: all relative kinetic energy (1/2) m* V^2 goes into the loop.
   const double v_capture = std::sqrt(2 * loss / m_star);
   const PairProperties pair = make_pair_properties(r, r, sphere_mass(r, 2600), sphere_mass(r, 2600), m, m);
