@@ -10,6 +10,16 @@ if(PHYSICS_TEST_SOURCES)
   gtest_discover_tests(sonodem_physics_tests DISCOVERY_TIMEOUT 60)
 endif()
 
+# Stored outputs of small scenes (tests/regression/regenerate.sh rewrites
+# them): a change that moves a number shows up here.
+add_executable(sonodem_regression_tests
+  regression/test_regression.cpp regression/regression_cases.cpp regression/regression_record.cpp)
+target_include_directories(sonodem_regression_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sonodem_regression_tests PRIVATE sonodem_solver GTest::gtest_main)
+target_compile_definitions(sonodem_regression_tests PRIVATE
+  SONODEM_REGRESSION_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression/data")
+gtest_discover_tests(sonodem_regression_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
 # Units of the service side: scene codec, validation, store, result files.
 file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(sonodem_unit_tests ${UNIT_TEST_SOURCES})
