@@ -26,25 +26,33 @@ if(SONODEM_NATIVE)
   endif()
 endif()
 option(SONODEM_BUILD_BENCH "Build the benchmarks" ON)
+# The layering proof: the solver library, its physics and regression tests
+# and its benchmarks build and run with none of gRPC, Protobuf, HDF5, SQLite
+# or CLI11 (.ci/run builds this way too, with those packages hidden).
+option(SONODEM_SOLVER_ONLY "Build only the solver library with its physics and regression tests" OFF)
 
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-# Found here, not in the subdirectories, so every target sees the imported
-# targets (find_package results are scoped to the directory that calls it).
-find_package(Protobuf REQUIRED)
-find_package(gRPC CONFIG REQUIRED)
-find_package(HDF5 REQUIRED COMPONENTS C HL)
-find_package(SQLite3 REQUIRED)
-find_package(CLI11 CONFIG REQUIRED)
+if(NOT SONODEM_SOLVER_ONLY)
+  # Found here, not in the subdirectories, so every target sees the imported
+  # targets (find_package results are scoped to the directory that calls it).
+  find_package(Protobuf REQUIRED)
+  find_package(gRPC CONFIG REQUIRED)
+  find_package(HDF5 REQUIRED COMPONENTS C HL)
+  find_package(SQLite3 REQUIRED)
+  find_package(CLI11 CONFIG REQUIRED)
+endif()
 
 # The solver library: physics only (no gRPC, SQLite or HDF5).
 add_subdirectory(solver)
-# Generated protobuf/gRPC code, scene codec, HDF5 results: shared by the
-# server and the CLI.
-add_subdirectory(proto)
-add_subdirectory(server)
-add_subdirectory(client_cli)
+if(NOT SONODEM_SOLVER_ONLY)
+  # Generated protobuf/gRPC code, scene codec, HDF5 results: shared by the
+  # server and the CLI.
+  add_subdirectory(proto)
+  add_subdirectory(server)
+  add_subdirectory(client_cli)
+endif()
 
 if(SONODEM_BUILD_BENCH)
   add_subdirectory(bench)

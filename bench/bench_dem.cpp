@@ -10,7 +10,7 @@
 #include "dem/cluster_builder.hpp"
 #include "dem/dem_system.hpp"
 #include "run/simulation.hpp"
-#include "scene/validation.hpp"
+#include "plan/validation.hpp"
 #include "support/memory_sink.hpp"
 
 namespace {

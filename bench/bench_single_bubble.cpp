@@ -6,7 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include "run/simulation.hpp"
-#include "scene/validation.hpp"
+#include "plan/validation.hpp"
 #include "support/memory_sink.hpp"
 
 namespace {

@@ -19,10 +19,10 @@
 #include "progress_bar.hpp"
 #include "sweep_cli.hpp"
 #include "run/simulation.hpp"
-#include "run/solver_error.hpp"
+#include "core/solver_error.hpp"
 #include "io/cost_estimate_codec.hpp"
-#include "scene/cost_estimate.hpp"
-#include "scene/expected_error.hpp"
+#include "plan/cost_estimate.hpp"
+#include "plan/expected_error.hpp"
 #include "sonodem/v1/job_service.pb.h"
 
 namespace sonodem::cli {

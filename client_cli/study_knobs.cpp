@@ -32,14 +32,15 @@
 #include "acoustic/acoustic_settings.hpp"
 #include "acoustic/acoustic_solver.hpp"
 #include "acoustic/stability.hpp"
-#include "cavitation/cavitation_stage.hpp"
+#include "acoustic_stage/acoustic_stage.hpp"
+#include "plan/acoustic_settings_for.hpp"
 #include "dem/contact/pair_properties.hpp"
 #include "dem/dem_system.hpp"
-#include "run/memory_result_sink.hpp"
+#include "core/memory_result_sink.hpp"
 #include "run/simulation.hpp"
-#include "run/solver_error.hpp"
-#include "scene/cost_estimate.hpp"
-#include "scene/validation.hpp"
+#include "core/solver_error.hpp"
+#include "plan/cost_estimate.hpp"
+#include "plan/validation.hpp"
 
 namespace sonodem::cli::study {
 namespace {

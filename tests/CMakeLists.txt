@@ -20,6 +20,10 @@ target_compile_definitions(sonodem_regression_tests PRIVATE
   SONODEM_REGRESSION_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression/data")
 gtest_discover_tests(sonodem_regression_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+if(SONODEM_SOLVER_ONLY)
+  return()  # everything below needs the service side (protobuf, HDF5, SQLite, gRPC)
+endif()
+
 # Units of the service side: scene codec, validation, store, result files.
 file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(sonodem_unit_tests ${UNIT_TEST_SOURCES})

@@ -25,7 +25,7 @@
 #include <set>
 #include <string>
 
-#include "run/acoustic_stage_record.hpp"
+#include "acoustic_stage/acoustic_stage_record.hpp"
 #include "sonodem/v1/scene.pb.h"
 
 namespace sonodem::io {

@@ -2,8 +2,8 @@
 // message, for SubmitJob's response.
 #pragma once
 
-#include "scene/cost_estimate.hpp"
-#include "scene/expected_error.hpp"
+#include "plan/cost_estimate.hpp"
+#include "plan/expected_error.hpp"
 #include "sonodem/v1/job_service.pb.h"
 
 namespace sonodem::io {

@@ -35,7 +35,7 @@
 #include <string>
 #include <vector>
 
-#include "run/result_sink.hpp"
+#include "core/result_sink.hpp"
 
 namespace sonodem::io {
 

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "scene/validation.hpp"
+#include "plan/validation.hpp"
 
 namespace sonodem::io {
 namespace {

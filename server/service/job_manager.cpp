@@ -12,9 +12,9 @@
 #include "io/scene_codec.hpp"
 #include "io/sweep.hpp"
 #include "run/simulation.hpp"
-#include "run/solver_error.hpp"
-#include "scene/cost_estimate.hpp"
-#include "scene/expected_error.hpp"
+#include "core/solver_error.hpp"
+#include "plan/cost_estimate.hpp"
+#include "plan/expected_error.hpp"
 
 namespace sonodem::service {
 namespace {

@@ -25,7 +25,7 @@
 #include <thread>
 #include <vector>
 
-#include "run/run_control.hpp"
+#include "core/run_control.hpp"
 #include "io/acoustic_cache.hpp"
 #include "service/service_error.hpp"
 #include "sonodem/v1/job_service.pb.h"

@@ -16,7 +16,7 @@
 #include <utility>
 
 #include "bubble/rk_merson.hpp"
-#include "run/solver_error.hpp"
+#include "core/solver_error.hpp"
 
 namespace sonodem {
 namespace {

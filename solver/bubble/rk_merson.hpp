@@ -35,7 +35,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "run/solver_error.hpp"
+#include "core/solver_error.hpp"
 
 namespace sonodem {
 

@@ -7,13 +7,13 @@
 #include <optional>
 #include <stdexcept>
 
-#include "bubble/single_bubble_stage.hpp"
-#include "cavitation/cavitation_stage.hpp"
-#include "run/acoustic_stage_recorder.hpp"
-#include "dem/dem_stage.hpp"
-#include "run/solver_error.hpp"
-#include "scene/effects.hpp"
-#include "scene/validation.hpp"
+#include "bubble_stage/single_bubble_stage.hpp"
+#include "acoustic_stage/acoustic_stage.hpp"
+#include "acoustic_stage/acoustic_stage_recorder.hpp"
+#include "dem_stage/dem_stage.hpp"
+#include "core/solver_error.hpp"
+#include "plan/effects.hpp"
+#include "plan/validation.hpp"
 
 namespace sonodem {
 namespace {
@@ -78,7 +78,7 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
     reused = reuse.cache->load(reuse.key);
     if (!reused) reservation.emplace(reuse.cache, reuse.key);
   }
-  std::optional<CavitationStage> cavitation;
+  std::optional<AcousticStage> cavitation;
   if (acoustic && !reused) cavitation.emplace(scene);
   std::optional<dem::DemStage> particles;
   if (scene.effects.dem == "on") {

@@ -2,9 +2,9 @@
 // them, and writes results to the sink.
 #pragma once
 
-#include "run/acoustic_stage_record.hpp"
-#include "run/result_sink.hpp"
-#include "run/run_control.hpp"
+#include "acoustic_stage/acoustic_stage_record.hpp"
+#include "core/result_sink.hpp"
+#include "core/run_control.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem {

@@ -23,8 +23,8 @@
 #include "bubble/bubble_field.hpp"
 #include "bubble/bubble_models.hpp"
 #include "bubble/bubble_parameters.hpp"
-#include "bubble/single_bubble_stage.hpp"
-#include "run/solver_error.hpp"
+#include "bubble_stage/single_bubble_stage.hpp"
+#include "core/solver_error.hpp"
 #include "support/memory_sink.hpp"
 
 namespace sonodem {

@@ -1,6 +1,6 @@
 // Physics test (issue 4): the bubbly liquid in the linear regime. The wave
 // solver coupled to the bubble field (acoustic_solver.hpp's SourceHook, wired
-// as CavitationStage does) must reproduce the model's OWN linear dispersion
+// as AcousticStage does) must reproduce the model's OWN linear dispersion
 // relation (PHYSICS.md section 3; wave equation + Rayleigh-Plesset, polytropic
 // gas, viscous liquid, no thermal damping):
 //
@@ -277,7 +277,7 @@ std::vector<FittedMode> prony(const std::vector<double>& y, double interval, int
 // ---------------------------------------------------------------------------
 // The coupled run.
 
-// The stage's coupling (CavitationStage::Hook), and deliberately broken
+// The stage's coupling (AcousticStage::Hook), and deliberately broken
 // variants for the sensitivity test.
 enum class Coupling {
   kExact,             // BubbleField::advance one to one, as the stage does
@@ -342,7 +342,7 @@ ModeResult run_mode(const ModeRun& spec, const Liquid& l) {
   b.min_step_s = 1e-22;
   b.max_step_s = 0.5 * dt;
   b.max_substeps_per_cell_step = 1'000'000;
-  b.local_feedback_stiffness_pa = spec.feedback_factor * l.rho * l.c * l.c;  // as CavitationStage
+  b.local_feedback_stiffness_pa = spec.feedback_factor * l.rho * l.c * l.c;  // as AcousticStage
   const auto cells = solver.fluid_cells();
   BubbleField field(b, std::vector<double>(cells.size(), l.number_density(spec.phi0)));
   Hook hook;

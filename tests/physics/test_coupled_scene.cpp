@@ -5,7 +5,7 @@
 #include <algorithm>
 
 #include "run/simulation.hpp"
-#include "scene/validation.hpp"
+#include "plan/validation.hpp"
 #include "support/memory_sink.hpp"
 
 namespace sonodem {

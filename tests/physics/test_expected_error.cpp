@@ -6,8 +6,8 @@
 
 #include <cmath>
 
-#include "scene/expected_error.hpp"
-#include "scene/validation.hpp"
+#include "plan/expected_error.hpp"
+#include "plan/validation.hpp"
 
 namespace sonodem {
 namespace {

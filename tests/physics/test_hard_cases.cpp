@@ -31,14 +31,15 @@
 #include "acoustic/acoustic_settings.hpp"
 #include "acoustic/acoustic_solver.hpp"
 #include "acoustic/stability.hpp"
-#include "cavitation/cavitation_stage.hpp"
+#include "acoustic_stage/acoustic_stage.hpp"
+#include "plan/acoustic_settings_for.hpp"
 #include "dem/cluster_builder.hpp"
 #include "dem/contact/contact_laws.hpp"
 #include "dem/contact/pair_properties.hpp"
 #include "dem/dem_system.hpp"
 #include "run/simulation.hpp"
-#include "run/solver_error.hpp"
-#include "scene/validation.hpp"
+#include "core/solver_error.hpp"
+#include "plan/validation.hpp"
 #include "support/memory_sink.hpp"
 
 namespace sonodem {

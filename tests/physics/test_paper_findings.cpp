@@ -27,7 +27,7 @@
 
 #include "analysis/peak_valley.hpp"
 #include "run/simulation.hpp"
-#include "scene/validation.hpp"
+#include "plan/validation.hpp"
 #include "support/memory_sink.hpp"
 
 namespace sonodem {

@@ -12,7 +12,7 @@
 #include "regression/regression_cases.hpp"
 #include "regression/regression_record.hpp"
 #include "run/simulation.hpp"
-#include "scene/validation.hpp"
+#include "plan/validation.hpp"
 
 #ifndef SONODEM_REGRESSION_DATA_DIR
 #error "SONODEM_REGRESSION_DATA_DIR must name tests/regression/data"

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "run/result_sink.hpp"
+#include "core/result_sink.hpp"
 
 namespace sonodem::test_support {
 

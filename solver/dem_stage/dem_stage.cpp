@@ -1,4 +1,4 @@
-#include "dem/dem_stage.hpp"
+#include "dem_stage/dem_stage.hpp"
 
 #include <fmt/format.h>
 
@@ -13,10 +13,10 @@
 #include "dem/cluster_builder.hpp"
 #include "dem/contact/pair_properties.hpp"
 #include "dem/dem_system.hpp"
-#include "dem/fluid/fluid_coupling.hpp"
-#include "run/solver_error.hpp"
-#include "scene/effects.hpp"
-#include "scene/validation.hpp"
+#include "coupling/fluid_coupling.hpp"
+#include "core/solver_error.hpp"
+#include "plan/effects.hpp"
+#include "plan/validation.hpp"
 
 namespace sonodem::dem {
 namespace {

@@ -1,4 +1,4 @@
-#include "run/acoustic_stage_recorder.hpp"
+#include "acoustic_stage/acoustic_stage_recorder.hpp"
 
 #include <stdexcept>
 

@@ -1,4 +1,4 @@
-#include "scene/cost_estimate.hpp"
+#include "plan/cost_estimate.hpp"
 
 #include <fmt/format.h>
 
@@ -7,11 +7,11 @@
 #include <numbers>
 
 #include "acoustic/stability.hpp"
-#include "cavitation/cavitation_stage.hpp"
+#include "plan/acoustic_settings_for.hpp"
 #include "dem/cluster_builder.hpp"
 #include "dem/contact/pair_properties.hpp"
-#include "scene/effects.hpp"
-#include "scene/validation.hpp"
+#include "plan/effects.hpp"
+#include "plan/validation.hpp"
 
 namespace sonodem {
 namespace {

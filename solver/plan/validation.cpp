@@ -1,4 +1,4 @@
-#include "scene/validation.hpp"
+#include "plan/validation.hpp"
 
 #include <fmt/format.h>
 
@@ -6,8 +6,9 @@
 #include <numbers>
 
 #include "bubble/bubble_parameters.hpp"
-#include "cavitation/cavitation_stage.hpp"
-#include "scene/effects.hpp"
+#include "acoustic/stability.hpp"
+#include "plan/acoustic_settings_for.hpp"
+#include "plan/effects.hpp"
 
 namespace sonodem {
 namespace {

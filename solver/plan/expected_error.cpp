@@ -1,4 +1,4 @@
-#include "scene/expected_error.hpp"
+#include "plan/expected_error.hpp"
 
 #include <fmt/format.h>
 

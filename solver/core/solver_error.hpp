@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "run/result_sink.hpp"
+#include "core/result_sink.hpp"
 
 namespace sonodem {
 

@@ -9,7 +9,7 @@
 
 #include "acoustic/stability.hpp"
 #include "run/simulation.hpp"
-#include "scene/validation.hpp"
+#include "plan/validation.hpp"
 #include "support/memory_sink.hpp"
 
 namespace sonodem {
@@ -28,7 +28,7 @@ Scene crucible_scene() {
   return s;
 }
 
-TEST(CavitationStage, ViolentCollapseUnderTheTipStaysFiniteAndIsFlagged) {
+TEST(AcousticStage, ViolentCollapseUnderTheTipStaysFiniteAndIsFlagged) {
   Scene s = crucible_scene();
   ASSERT_TRUE(prepare_scene(s).empty());
   test_support::MemorySink sink;
@@ -51,7 +51,7 @@ TEST(CavitationStage, ViolentCollapseUnderTheTipStaysFiniteAndIsFlagged) {
   EXPECT_GT(peak, 1e4);
 }
 
-TEST(CavitationStage, ATimeStepOverTheLimitIsRefusedWithTheLargestAllowed) {
+TEST(AcousticStage, ATimeStepOverTheLimitIsRefusedWithTheLargestAllowed) {
   Scene s = crucible_scene();
   const double limit = acoustic::max_stable_time_step_s(6, acoustic::TimeScheme::leapfrog, 4600, 2e-3, 0.175 / 87);
   s.numerics.acoustic.time_step_s = 1.01 * limit;
@@ -64,7 +64,7 @@ TEST(CavitationStage, ATimeStepOverTheLimitIsRefusedWithTheLargestAllowed) {
   EXPECT_TRUE(prepare_scene(ok).empty());
 }
 
-TEST(CavitationStage, Rk4WithBubblesIsRefusedWithTheReason) {
+TEST(AcousticStage, Rk4WithBubblesIsRefusedWithTheReason) {
   Scene s = crucible_scene();
   s.numerics.acoustic.time_scheme = "rk4";
   const auto problems = prepare_scene(s);
@@ -74,7 +74,7 @@ TEST(CavitationStage, Rk4WithBubblesIsRefusedWithTheReason) {
   EXPECT_TRUE(prepare_scene(s).empty());
 }
 
-TEST(CavitationStage, ProbesAndClustersOutsideTheMeltAreRefused) {
+TEST(AcousticStage, ProbesAndClustersOutsideTheMeltAreRefused) {
   Scene s = crucible_scene();
   s.outputs.probes.push_back({"in_the_rod", 0.005, -0.01});  // inside the sonotrode's body
   auto problems = prepare_scene(s);

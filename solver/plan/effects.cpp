@@ -1,4 +1,4 @@
-#include "scene/effects.hpp"
+#include "plan/effects.hpp"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

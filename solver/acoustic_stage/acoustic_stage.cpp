@@ -1,4 +1,4 @@
-#include "cavitation/cavitation_stage.hpp"
+#include "acoustic_stage/acoustic_stage.hpp"
 
 #include <fmt/format.h>
 
@@ -8,7 +8,8 @@
 
 #include "analysis/peak_valley.hpp"
 #include "bubble/bubble_parameters.hpp"
-#include "run/solver_error.hpp"
+#include "core/solver_error.hpp"
+#include "plan/acoustic_settings_for.hpp"
 
 namespace sonodem {
 namespace {
@@ -17,10 +18,6 @@ using Clock = std::chrono::steady_clock;
 
 // A pressure this large means the scheme went unstable (no melt sees it).
 constexpr double kUnstablePressurePa = 1e11;
-
-int cells_for(double length_m, double spacing_m) {
-  return std::max(1, static_cast<int>(std::lround(length_m / spacing_m)));
-}
 
 bool in_region(const Region& region, double r, double z) {
   auto above = [](double v, double lo) { return std::isnan(lo) || v >= lo; };
@@ -31,29 +28,7 @@ bool in_region(const Region& region, double r, double z) {
 
 }  // namespace
 
-acoustic::AcousticSettings acoustic_settings_for(const Scene& s) {
-  acoustic::AcousticSettings a;
-  a.geometry = acoustic::Geometry::axisymmetric;
-  a.radius_m = s.crucible.radius_m;
-  a.height_m = s.crucible.liquid_height_m;
-  a.radial_cells = cells_for(s.crucible.radius_m, s.numerics.acoustic.grid_spacing_m);
-  a.axial_cells = cells_for(s.crucible.liquid_height_m, s.numerics.acoustic.grid_spacing_m);
-  a.order = s.numerics.acoustic.spatial_order;
-  a.time_scheme = acoustic::parse_time_scheme(s.numerics.acoustic.time_scheme);
-  a.nonlinear = s.effects.acoustic == "nonlinear";
-  a.medium.density_kg_m3 = s.melt.density_kg_m3;
-  a.medium.sound_speed_m_s = s.melt.sound_speed_m_s;
-  a.sonotrode.tip_radius_m = s.sonotrode.tip_radius_m;
-  a.sonotrode.immersion_depth_m = s.sonotrode.immersion_depth_m;
-  a.sonotrode.amplitude_m = s.sonotrode.amplitude_m;
-  a.sonotrode.frequency_hz = s.sonotrode.frequency_hz;
-  const double limit = acoustic::max_stable_time_step_s(a);
-  a.time_step_s = std::isnan(s.numerics.acoustic.time_step_s) ? s.numerics.acoustic.courant_fraction * limit
-                                                               : s.numerics.acoustic.time_step_s;
-  return a;
-}
-
-struct CavitationStage::Hook final : acoustic::SourceHook {
+struct AcousticStage::Hook final : acoustic::SourceHook {
   BubbleField* field;
   int threads;
   void add_source(const acoustic::StepSource& step) override {
@@ -62,7 +37,7 @@ struct CavitationStage::Hook final : acoustic::SourceHook {
   }
 };
 
-CavitationStage::CavitationStage(const Scene& scene) : scene_(scene) {
+AcousticStage::AcousticStage(const Scene& scene) : scene_(scene) {
   solver_ = std::make_unique<acoustic::AcousticSolver>(acoustic_settings_for(scene));
   const auto cells = solver_->fluid_cells();
   if (scene.effects.bubbles != "off" && scene.bubbles.number_density_per_m3 > 0) {
@@ -90,7 +65,7 @@ CavitationStage::CavitationStage(const Scene& scene) : scene_(scene) {
   }
 }
 
-CavitationStage::ProbeOutput CavitationStage::make_probe(std::string name, double r_m, double z_m) const {
+AcousticStage::ProbeOutput AcousticStage::make_probe(std::string name, double r_m, double z_m) const {
   ProbeOutput out;
   out.name = std::move(name);
   out.r_m = r_m;
@@ -113,9 +88,9 @@ CavitationStage::ProbeOutput CavitationStage::make_probe(std::string name, doubl
   return out;
 }
 
-CavitationStage::~CavitationStage() = default;
+AcousticStage::~AcousticStage() = default;
 
-void CavitationStage::add_trace_points(const std::vector<Eigen::Vector3d>& points_m,
+void AcousticStage::add_trace_points(const std::vector<Eigen::Vector3d>& points_m,
                                        const std::vector<std::string>& names) {
   first_trace_ = probes_.size();
   for (std::size_t p = 0; p < points_m.size(); ++p) {
@@ -127,7 +102,7 @@ void CavitationStage::add_trace_points(const std::vector<Eigen::Vector3d>& point
   trace_vz_.assign(points_m.size(), {});
 }
 
-void CavitationStage::declare_outputs(ResultSink& sink) {
+void AcousticStage::declare_outputs(ResultSink& sink) {
   for (auto& p : probes_) {
     p.series.push_back(sink.declare_series(p.name, "pressure", "Pa"));
     p.series.push_back(sink.declare_series(p.name, "velocity_r", "m/s"));
@@ -167,7 +142,7 @@ void CavitationStage::declare_outputs(ResultSink& sink) {
   if (bubbles_) field_mach_ = sink.declare_field("bubble_max_wall_mach", "1", nz, nr);
 }
 
-void CavitationStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
+void AcousticStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
   const auto started = Clock::now();
   auto& solver = *solver_;
   const double dt = solver.time_step_s();

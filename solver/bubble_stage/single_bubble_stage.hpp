@@ -19,8 +19,8 @@
 #include "bubble/bubble_models.hpp"
 #include "bubble/bubble_parameters.hpp"
 #include "bubble/pressure_drive.hpp"
-#include "run/result_sink.hpp"
-#include "run/run_control.hpp"
+#include "core/result_sink.hpp"
+#include "core/run_control.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem {

@@ -18,10 +18,10 @@
 #include <vector>
 
 #include "coupling/pulse_field.hpp"
-#include "dem/fluid/fluid_coupling.hpp"
+#include "coupling/fluid_coupling.hpp"
 #include "dem/particle_arrays.hpp"
-#include "run/result_sink.hpp"
-#include "run/run_control.hpp"
+#include "core/result_sink.hpp"
+#include "core/run_control.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem::dem {

@@ -1,4 +1,4 @@
-#include "bubble/single_bubble_stage.hpp"
+#include "bubble_stage/single_bubble_stage.hpp"
 
 #include <fmt/format.h>
 
@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "bubble/rk_merson.hpp"
-#include "run/solver_error.hpp"
+#include "core/solver_error.hpp"
 
 namespace sonodem {
 namespace {

@@ -7,8 +7,8 @@
 // hands out at replay time, never the recorded ones.
 #pragma once
 
-#include "run/acoustic_stage_record.hpp"
-#include "run/result_sink.hpp"
+#include "acoustic_stage/acoustic_stage_record.hpp"
+#include "core/result_sink.hpp"
 
 namespace sonodem {
 

@@ -15,20 +15,16 @@
 
 #include "acoustic/acoustic_solver.hpp"
 #include "bubble/bubble_field.hpp"
-#include "run/result_sink.hpp"
-#include "run/run_control.hpp"
+#include "core/result_sink.hpp"
+#include "core/run_control.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem {
 
-// The solver settings a scene's acoustic stage uses (also for validation:
-// the grid and the scheme's stability limit).
-acoustic::AcousticSettings acoustic_settings_for(const Scene& scene);
-
-class CavitationStage {
+class AcousticStage {
  public:
-  explicit CavitationStage(const Scene& scene);
-  ~CavitationStage();
+  explicit AcousticStage(const Scene& scene);
+  ~AcousticStage();
 
   // The coupled scene: record, at every acoustic step, the bubble wall
   // velocity dR/dt of the cell holding each point (cluster centres, (x, y,

@@ -1,4 +1,4 @@
-#include "dem/fluid/fluid_coupling.hpp"
+#include "coupling/fluid_coupling.hpp"
 
 #include <algorithm>
 #include <stdexcept>
