@@ -37,10 +37,12 @@ struct AcousticStage::Hook final : acoustic::SourceHook {
   }
 };
 
-AcousticStage::AcousticStage(const Scene& scene) : scene_(scene) {
-  solver_ = std::make_unique<acoustic::AcousticSolver>(acoustic_settings_for(scene));
+AcousticStage::AcousticStage(const Scene& scene) : AcousticStage(scene, plan_effects_as_resolved(scene)) {}
+
+AcousticStage::AcousticStage(const Scene& scene, const EffectPlan& plan) : scene_(scene), plan_(plan) {
+  solver_ = std::make_unique<acoustic::AcousticSolver>(acoustic_settings_for(scene, plan));
   const auto cells = solver_->fluid_cells();
-  if (scene.effects.bubbles != "off" && scene.bubbles.number_density_per_m3 > 0) {
+  if (plan.bubble_field) {
     std::vector<double> n0(cells.size(), 0.0);
     for (std::size_t c = 0; c < cells.size(); ++c) {
       const auto [i, k] = solver_->cell_ik(cells[c]);
@@ -49,7 +51,7 @@ AcousticStage::AcousticStage(const Scene& scene) : scene_(scene) {
       }
     }
     BubbleFieldSettings b;
-    b.model = scene.effects.bubbles == "keller_miksis" ? BubbleModel::kKellerMiksis : BubbleModel::kRayleighPlesset;
+    b.model = *plan.bubble_model;
     b.bubble = make_bubble_parameters(scene.melt, scene.bubbles);
     b.relative_tolerance = scene.numerics.bubble.relative_tolerance;
     b.min_step_s = scene.numerics.bubble.min_step_s;
@@ -303,11 +305,11 @@ void AcousticStage::run(ResultSink& sink, RunControl& control, RunReport& report
     report.summary["bubbles.max_wall_mach"] = worst;
     report.summary["bubbles.cells_out_of_validity"] = static_cast<double>(bubbles_->cells_out_of_validity());
     if (bubbles_->cells_out_of_validity() > 0) {
-      const double limit = scene_.effects.bubbles == "keller_miksis" ? 0.3 : 0.1;
+      const double limit = plan_.bubble_valid_wall_mach;
       report.warnings.push_back(fmt::format(
           "bubble model {} left its range of validity in {} of {} cells: |dR/dt|/c reached {:.3g} (valid below {}) "
           "first at t = {:.4e} s; see /fields/bubble_max_wall_mach",
-          scene_.effects.bubbles, bubbles_->cells_out_of_validity(), cells.size(), worst, limit,
+          bubble_model_keyword(*plan_.bubble_model), bubbles_->cells_out_of_validity(), cells.size(), worst, limit,
           bubbles_->first_out_of_validity_time_s()));
     }
   }

@@ -17,12 +17,15 @@
 #include "bubble/bubble_field.hpp"
 #include "core/result_sink.hpp"
 #include "core/run_control.hpp"
+#include "plan/effect_plan.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem {
 
 class AcousticStage {
  public:
+  AcousticStage(const Scene& scene, const EffectPlan& plan);
+  // Plans the scene's effects itself (tests, the accuracy study).
   explicit AcousticStage(const Scene& scene);
   ~AcousticStage();
 
@@ -61,6 +64,7 @@ class AcousticStage {
   ProbeOutput make_probe(std::string name, double r_m, double z_m) const;
 
   Scene scene_;
+  EffectPlan plan_;
   std::unique_ptr<acoustic::AcousticSolver> solver_;
   std::unique_ptr<BubbleField> bubbles_;
   std::vector<ProbeOutput> probes_;

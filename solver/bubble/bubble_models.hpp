@@ -28,12 +28,6 @@ inline constexpr std::string_view bubble_model_keyword(BubbleModel model) {
   return model == BubbleModel::kRayleighPlesset ? "rayleigh_plesset" : "keller_miksis";
 }
 
-// "rayleigh_plesset" / "keller_miksis"; nullopt for anything else ("off").
-inline std::optional<BubbleModel> bubble_model_from_keyword(std::string_view keyword) {
-  if (keyword == "rayleigh_plesset") return BubbleModel::kRayleighPlesset;
-  if (keyword == "keller_miksis") return BubbleModel::kKellerMiksis;
-  return std::nullopt;
-}
 
 // Wall Mach number |dR/dt| / c up to which a model is trustworthy: RP
 // assumes an incompressible liquid (first order in R'/c is already

@@ -154,12 +154,14 @@ void require_resolved(double value, const char* field) {
 
 }  // namespace
 
-SingleBubbleStage::SingleBubbleStage(const Scene& scene)
+SingleBubbleStage::SingleBubbleStage(const Scene& scene) : SingleBubbleStage(scene, plan_effects_as_resolved(scene)) {}
+
+SingleBubbleStage::SingleBubbleStage(const Scene& scene, const EffectPlan& plan)
     : scene_(scene),
       model_(BubbleModel::kRayleighPlesset),
       bubble_(make_bubble_parameters(scene.melt, scene.bubbles)),
       drive_(scene.drive) {
-  const auto model = bubble_model_from_keyword(scene.effects.bubbles);
+  const auto model = plan.bubble_model;
   if (!model) {
     throw std::invalid_argument(
         fmt::format("single-bubble stage: effects.bubbles = '{}' is not a bubble model",

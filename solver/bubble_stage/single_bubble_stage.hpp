@@ -20,6 +20,7 @@
 #include "bubble/bubble_parameters.hpp"
 #include "bubble/pressure_drive.hpp"
 #include "core/result_sink.hpp"
+#include "plan/effect_plan.hpp"
 #include "core/run_control.hpp"
 #include "scene/scene.hpp"
 
@@ -29,6 +30,8 @@ class SingleBubbleStage {
  public:
   // The scene has its defaults resolved and is valid; a bubble model of
   // "off" or an unresolved default (NaN) throws std::invalid_argument.
+  SingleBubbleStage(const Scene& scene, const EffectPlan& plan);
+  // Plans the scene's effects itself (tests, the accuracy study).
   explicit SingleBubbleStage(const Scene& scene);
 
   // Declares the series; call before sink.begin().

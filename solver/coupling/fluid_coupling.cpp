@@ -6,10 +6,6 @@
 namespace sonodem::dem {
 namespace {
 
-bool listed(const std::vector<std::string>& forces, const char* name) {
-  return std::find(forces.begin(), forces.end(), name) != forces.end();
-}
-
 PulseSignal make_signal(const Pulse& pulse) {
   if (pulse.signal == Pulse::Signal::kTable) return PulseSignal::table(pulse.table_time_s, pulse.table_velocity_m_s);
   return PulseSignal::constant(pulse.signal == Pulse::Signal::kConstant ? pulse.constant_velocity_m_s : 0.0);
@@ -40,16 +36,15 @@ void AcousticFlowTrace::at(double t, Eigen::Vector3d& velocity, Eigen::Vector3d&
   rate = {(vx_[k + 1] - vx_[k]) / dt, (vy_[k + 1] - vy_[k]) / dt, 0.0};
 }
 
-FluidCoupling::FluidCoupling(const Scene& scene, const std::vector<Eigen::Vector3d>& centres_m,
+FluidCoupling::FluidCoupling(const Scene& scene, FluidForceSet forces, const std::vector<Eigen::Vector3d>& centres_m,
                              const std::vector<PulseSignal>& signals,
                              const std::vector<AcousticFlowTrace>& acoustic_flow)
     : acoustic_flow_(acoustic_flow) {
-  const auto& f = scene.effects.fluid_forces;
-  drag_ = listed(f, "drag");
-  buoyancy_ = listed(f, "buoyancy");
-  pressure_gradient_ = listed(f, "pressure_gradient");
-  saffman_ = listed(f, "saffman");
-  magnus_ = listed(f, "magnus");
+  drag_ = forces.has(FluidForce::kDrag);
+  buoyancy_ = forces.has(FluidForce::kBuoyancy);
+  pressure_gradient_ = forces.has(FluidForce::kPressureGradient);
+  saffman_ = forces.has(FluidForce::kSaffman);
+  magnus_ = forces.has(FluidForce::kMagnus);
   reads_fluid_ = drag_ || pressure_gradient_ || saffman_ || magnus_;
   particle_density_kg_m3_ = scene.particles.density_kg_m3;
   fluid_density_kg_m3_ = scene.melt.density_kg_m3;

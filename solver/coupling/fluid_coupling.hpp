@@ -1,6 +1,6 @@
-// The fluid forces a scene asks for, applied per particle: each force in
-// effects.fluid_forces is one flag set at construction, so a force the
-// scene does not list costs one predictable branch and nothing else. The
+// The fluid forces a scene asks for, applied per particle: each force of
+// the effect plan is one flag set at construction, so a force the scene
+// does not list costs one predictable branch and nothing else. The
 // fluid is the pulse model's field around each cluster's initial centre.
 #pragma once
 
@@ -36,7 +36,7 @@ class FluidCoupling {
   // at each cluster centre); empty: every cluster gets the scene's pulse.
   // acoustic_flow: per cluster, the acoustic velocity at its centre (the
   // effect "acoustic_flow"), added to the pulse's flow; empty: none.
-  FluidCoupling(const Scene& scene, const std::vector<Eigen::Vector3d>& centres_m,
+  FluidCoupling(const Scene& scene, FluidForceSet forces, const std::vector<Eigen::Vector3d>& centres_m,
                 const std::vector<PulseSignal>& signals = {},
                 const std::vector<AcousticFlowTrace>& acoustic_flow = {});
 

@@ -1,7 +1,8 @@
 // One DEM system: particles that may touch one another, advanced with
 // velocity Verlet (positions and rotations). The pair loop is a template on
-// the normal and tangential laws, chosen once per run (dispatch_contact_laws
-// below), so there is no virtual call per pair and "none" costs nothing.
+// the normal and tangential laws, chosen once per system by the law's
+// registry entry (dem/contact/normal_law_entry.hpp), so there is no virtual
+// call per pair and "none" costs nothing.
 // Per-particle body forces (fluid, gravity) come from a callable the stage
 // passes in, evaluated once per particle per step.
 #pragma once
@@ -157,21 +158,6 @@ void DemSystem::step(BodyForce&& body_force) {
     p.angular_velocity_rad_s[k] += 0.5 * dt * p.inverse_inertia[k] * p.torque_n_m[k];
   }
   ++steps_;
-}
-
-// Calls f.template operator()<Normal, Tangential>() with the laws named by
-// keyword: the one place a run's contact laws are chosen.
-template <class F>
-void dispatch_contact_laws(const std::string& normal, const std::string& tangential, F&& f) {
-  auto with_tangential = [&]<class Normal>() {
-    if (tangential == "thornton_yin") f.template operator()<Normal, ThorntonYinTangential>();
-    else if (tangential == "none") f.template operator()<Normal, NoTangential>();
-    else throw std::invalid_argument("unknown tangential law '" + tangential + "'");
-  };
-  if (normal == "hertz") with_tangential.template operator()<HertzNormal>();
-  else if (normal == "jkr") with_tangential.template operator()<JkrNormal>();
-  else if (normal == "dmt") with_tangential.template operator()<DmtNormal>();
-  else throw std::invalid_argument("unknown normal law '" + normal + "'");
 }
 
 }  // namespace sonodem::dem

@@ -13,9 +13,9 @@
 #include "dem/cluster_builder.hpp"
 #include "dem/contact/pair_properties.hpp"
 #include "dem/dem_system.hpp"
+#include "dem_stage/system_loop.hpp"
 #include "coupling/fluid_coupling.hpp"
 #include "core/solver_error.hpp"
-#include "plan/effects.hpp"
 #include "plan/validation.hpp"
 
 namespace sonodem::dem {
@@ -53,8 +53,11 @@ int find_root(std::vector<int>& parent, int k) {
 
 }  // namespace
 
-DemStage::DemStage(const Scene& scene) : scene_(scene) {
-  normal_law_ = resolved_normal_contact(scene);
+DemStage::DemStage(const Scene& scene) : DemStage(scene, plan_effects_as_resolved(scene)) {}
+
+DemStage::DemStage(const Scene& scene, const EffectPlan& plan)
+    : scene_(scene), normal_law_(plan.normal_law), tangential_law_(plan.tangential), fluid_forces_(plan.fluid_forces) {
+  if (normal_law_ == nullptr) throw std::invalid_argument("DEM stage: the scene's plan has no normal contact law");
   const Material material = dem_material(scene);
   const double radius = scene.particles.radius_m;
   time_step_s_ = scene.numerics.dem.time_step_fraction * rayleigh_time_s(scene.particles);
@@ -64,7 +67,7 @@ DemStage::DemStage(const Scene& scene) : scene_(scene) {
   // Hertz and DMT).
   const double mass = material.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
   const PairProperties pair = make_pair_properties(radius, radius, mass, mass, material, material);
-  const double equilibrium_overlap = normal_law_ == "jkr" ? pair.jkr_zero_load_overlap_m : 0.0;
+  const double equilibrium_overlap = normal_law_->rest_overlap_m(pair);
   const double neighbour_distance = 2 * radius - equilibrium_overlap;
 
   std::vector<BuiltCluster>& built = built_;
@@ -355,13 +358,15 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
   settings.normal_damping_ratio = scene_.numerics.dem.normal_damping_ratio;
   settings.skin_m = scene_.numerics.dem.skin_fraction * scene_.particles.radius_m;
   const Material material = dem_material(scene_);
-  // A bonded JKR pair holds down to delta_f, whose size grows with R*
-  // (as R*^(1/3)): the pair of the two largest particles reaches farthest.
+  // A bonded pair may hold beyond contact (JKR down to delta_f, whose
+  // size grows with R* as R*^(1/3)): the pair of the two largest particles
+  // reaches farthest. 2x margin.
   double range_extra = 0;
-  if (normal_law_ == "jkr") {
+  {
     const double r = *std::max_element(spec.particles.radius_m.begin(), spec.particles.radius_m.end());
     const double mass = material.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
-    range_extra = -2 * make_pair_properties(r, r, mass, mass, material, material).jkr_break_overlap_m;  // 2x margin
+    const double reach = -normal_law_->interaction_overlap_m(make_pair_properties(r, r, mass, mass, material, material));
+    if (reach > 0) range_extra = 2 * reach;
   }
   DemSystem system(spec.particles, material, settings, range_extra);
 
@@ -378,7 +383,7 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
   if (!acoustic_flow_.empty()) {
     for (int c : spec.clusters) flows.push_back(acoustic_flow_.at(static_cast<std::size_t>(c)));
   }
-  const FluidCoupling fluid(scene_, centres, signals, flows);
+  const FluidCoupling fluid(scene_, fluid_forces_, centres, signals, flows);
 
   const double end = scene_.end_time_s;
   const double sample_every = scene_.outputs.dem_sample_interval_s;
@@ -480,51 +485,45 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
     }
   };
 
-  auto body_force = [&](std::size_t k, const Eigen::Vector3d& x, const Eigen::Vector3d& v,
-                        const Eigen::Vector3d& w, double t, Eigen::Vector3d& force, Eigen::Vector3d& torque) {
-    const auto& p = system.particles();
-    fluid.add(local_cluster[p.cluster[k]], x, v, w, p.radius_m[k], p.mass_kg[k], t, force, torque);
-  };
-
-  dispatch_contact_laws(normal_law_, scene_.effects.tangential_contact, [&]<class Normal, class Tangential>() {
-    double next_sample_time = 0.0;
-    system.initialise<Normal, Tangential>(body_force);  // contacts at t = 0
-    while (true) {
-      const double t = system.time_s();
-      const bool sample_due = t >= next_sample_time - 0.5 * time_step_s_;
-      const bool snapshot_due =
-          next_snapshot < snapshot_times.size() && t >= snapshot_times[next_snapshot] - 0.5 * time_step_s_;
-      const bool at_end = t >= end - 0.5 * time_step_s_;
-      if (sample_due || snapshot_due || at_end) {
-        analyse(t, snapshot_due);
-        if (snapshot_due) ++next_snapshot;
-        if (sample_due) next_sample_time = static_cast<double>(++sample_index) * sample_every;
-        if (buffers.front().time.size() >= 64) flush_buffers();
-      }
-      if (at_end) break;
-      system.step<Normal, Tangential>(body_force);
-      if (system.step_count() % kPollEverySteps == 0) {
-        try {
-          check_finite();
-        } catch (const SolverError&) {
-          // Keep what was sampled before the failure readable (the samples
-          // since the last poll may already hold NaN: cut them there).
-          for (auto& b : buffers) {
-            std::size_t keep = 0;
-            while (keep < b.time.size() && std::isfinite(b.d_agg[keep])) ++keep;
-            b.time.resize(keep);
-            b.d_agg.resize(keep);
-            b.count.resize(keep);
-            b.largest.resize(keep);
-          }
-          flush_buffers();
-          throw;
-        }
-        sim_time.store(system.time_s());
-        if (control.stop_requested() || abort.load()) break;
-      }
+  // What happens between steps; the time loop itself is the normal law's
+  // (dem_stage/system_loop.hpp), instantiated where the law is registered.
+  double next_sample_time = 0.0;
+  SystemLoop loop{system, fluid, local_cluster, {}, {}, kPollEverySteps};
+  loop.observe = [&] {
+    const double t = system.time_s();
+    const bool sample_due = t >= next_sample_time - 0.5 * time_step_s_;
+    const bool snapshot_due =
+        next_snapshot < snapshot_times.size() && t >= snapshot_times[next_snapshot] - 0.5 * time_step_s_;
+    const bool at_end = t >= end - 0.5 * time_step_s_;
+    if (sample_due || snapshot_due || at_end) {
+      analyse(t, snapshot_due);
+      if (snapshot_due) ++next_snapshot;
+      if (sample_due) next_sample_time = static_cast<double>(++sample_index) * sample_every;
+      if (buffers.front().time.size() >= 64) flush_buffers();
     }
-  });
+    return at_end;
+  };
+  loop.poll = [&] {
+    try {
+      check_finite();
+    } catch (const SolverError&) {
+      // Keep what was sampled before the failure readable (the samples
+      // since the last poll may already hold NaN: cut them there).
+      for (auto& b : buffers) {
+        std::size_t keep = 0;
+        while (keep < b.time.size() && std::isfinite(b.d_agg[keep])) ++keep;
+        b.time.resize(keep);
+        b.d_agg.resize(keep);
+        b.count.resize(keep);
+        b.largest.resize(keep);
+      }
+      flush_buffers();
+      throw;
+    }
+    sim_time.store(system.time_s());
+    return control.stop_requested() || abort.load();
+  };
+  normal_law_->run_system(loop, tangential_law_);
   check_finite();
   flush_buffers();
   sim_time.store(control.stop_requested() ? system.time_s() : end);

@@ -22,12 +22,15 @@
 #include "dem/particle_arrays.hpp"
 #include "core/result_sink.hpp"
 #include "core/run_control.hpp"
+#include "plan/effect_plan.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem::dem {
 
 class DemStage {
  public:
+  DemStage(const Scene& scene, const EffectPlan& plan);
+  // Plans the scene's effects itself (tests, the accuracy study).
   explicit DemStage(const Scene& scene);
   // The coupled scene: each cluster's pulse is the dR/dt trace of the
   // acoustic cell holding its centre (cluster order), replacing scene.pulse.
@@ -62,7 +65,7 @@ class DemStage {
   const std::vector<ClusterInfo>& clusters() const { return clusters_; }
   const std::vector<System>& systems() const { return systems_; }
   double time_step_s() const { return time_step_s_; }
-  const std::string& normal_law() const { return normal_law_; }
+  const NormalLawEntry& normal_law() const { return *normal_law_; }
 
  private:
   // A cluster's particles before they are split into systems.
@@ -93,7 +96,9 @@ class DemStage {
   Scene scene_;
   std::vector<PulseSignal> traces_;  // per cluster, or empty
   std::vector<AcousticFlowTrace> acoustic_flow_;  // per cluster, or empty
-  std::string normal_law_;
+  const NormalLawEntry* normal_law_ = nullptr;  // from the plan: "auto" resolved
+  TangentialLaw tangential_law_ = TangentialLaw::kThorntonYin;
+  FluidForceSet fluid_forces_;
   double time_step_s_ = 0;
   std::vector<BuiltCluster> built_;
   std::vector<ClusterInfo> clusters_;

@@ -14,7 +14,7 @@ int cells_for(double length_m, double spacing_m) {
 
 }  // namespace
 
-acoustic::AcousticSettings acoustic_settings_for(const Scene& s) {
+acoustic::AcousticSettings acoustic_settings_for(const Scene& s, const EffectPlan& plan) {
   acoustic::AcousticSettings a;
   a.geometry = acoustic::Geometry::axisymmetric;
   a.radius_m = s.crucible.radius_m;
@@ -23,7 +23,7 @@ acoustic::AcousticSettings acoustic_settings_for(const Scene& s) {
   a.axial_cells = cells_for(s.crucible.liquid_height_m, s.numerics.acoustic.grid_spacing_m);
   a.order = s.numerics.acoustic.spatial_order;
   a.time_scheme = acoustic::parse_time_scheme(s.numerics.acoustic.time_scheme);
-  a.nonlinear = s.effects.acoustic == "nonlinear";
+  a.nonlinear = plan.acoustic == AcousticModel::kNonlinear;
   a.medium.density_kg_m3 = s.melt.density_kg_m3;
   a.medium.sound_speed_m_s = s.melt.sound_speed_m_s;
   a.sonotrode.tip_radius_m = s.sonotrode.tip_radius_m;
@@ -34,6 +34,10 @@ acoustic::AcousticSettings acoustic_settings_for(const Scene& s) {
   a.time_step_s = std::isnan(s.numerics.acoustic.time_step_s) ? s.numerics.acoustic.courant_fraction * limit
                                                                : s.numerics.acoustic.time_step_s;
   return a;
+}
+
+acoustic::AcousticSettings acoustic_settings_for(const Scene& s) {
+  return acoustic_settings_for(s, plan_effects_as_resolved(s));
 }
 
 }  // namespace sonodem

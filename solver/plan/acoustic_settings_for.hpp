@@ -5,10 +5,13 @@
 #pragma once
 
 #include "acoustic/acoustic_settings.hpp"
+#include "plan/effect_plan.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem {
 
+acoustic::AcousticSettings acoustic_settings_for(const Scene& scene, const EffectPlan& plan);
+// The same, planning the scene's effects first.
 acoustic::AcousticSettings acoustic_settings_for(const Scene& scene);
 
 }  // namespace sonodem

@@ -10,7 +10,7 @@
 #include "plan/acoustic_settings_for.hpp"
 #include "dem/cluster_builder.hpp"
 #include "dem/contact/pair_properties.hpp"
-#include "plan/effects.hpp"
+#include "plan/effect_plan.hpp"
 #include "plan/validation.hpp"
 
 namespace sonodem {
@@ -63,9 +63,10 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
   CostEstimate e;
   e.threads = std::max(1, threads);
   const double end = scene.end_time_s;
+  const EffectPlan plan = plan_effects_as_resolved(scene);
 
-  if (scene.effects.acoustic != "off") {
-    const acoustic::AcousticSettings a = acoustic_settings_for(scene);
+  if (plan.acoustic_stage) {
+    const acoustic::AcousticSettings a = acoustic_settings_for(scene, plan);
     const int nr = a.radial_cells, nz = a.axial_cells;
     const double dr = a.radius_m / nr, dz = a.height_m / nz;
     int ns = 0, nd = 0;
@@ -83,7 +84,7 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
     // keeps four stages of all three).
     const double padded = static_cast<double>(nr + 1) * static_cast<double>(nz + 1 + 6);
     e.memory_bytes += padded * 8.0 * (rk4 ? 15.0 : 6.0);
-    if (scene.effects.bubbles != "off" && scene.bubbles.number_density_per_m3 > 0) {
+    if (plan.bubble_field) {
       for (int kk = 0; kk < nz; ++kk) {
         for (int i = 0; i < nr; ++i) {
           const bool body = i < ns && kk >= nz - nd;
@@ -105,7 +106,7 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
                         "cell one");
     }
     e.memory_bytes += static_cast<double>(e.acoustic_cells) * 8.0 * 2.0;  // p_start/p_end of the source protocol
-  } else if (scene.effects.bubbles != "off") {
+  } else if (plan.single_bubble) {
     const double max_step = scene.numerics.bubble.max_step_s;
     e.single_bubble_steps = std::ceil(end / max_step) * k.single_bubble_steps_per_max_step;
     e.single_bubble_wall_s = e.single_bubble_steps * k.single_bubble_ns_per_step * 1e-9;
@@ -113,13 +114,12 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
     e.memory_bytes += samples * 5 * 16.0;
   }
 
-  if (scene.effects.dem == "on") {
-    const std::string law = resolved_normal_contact(scene);
+  if (plan.dem && plan.normal_law != nullptr) {
     const dem::Material material = dem_material(scene);
     const double radius = scene.particles.radius_m;
     const double mass = material.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
     const dem::PairProperties pair = dem::make_pair_properties(radius, radius, mass, mass, material, material);
-    const double overlap = law == "jkr" ? pair.jkr_zero_load_overlap_m : 0.0;
+    const double overlap = plan.normal_law->rest_overlap_m(pair);
     e.dem_time_step_s = scene.numerics.dem.time_step_fraction * rayleigh_time_s(scene.particles);
     e.dem_steps = static_cast<std::int64_t>(std::ceil(end / e.dem_time_step_s - 0.5));
     struct SystemWork {
@@ -173,7 +173,7 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
     // Per particle: the structure of arrays (~22 doubles), its neighbour
     // list entries with contact history (~12 per particle, ~120 bytes each).
     e.memory_bytes += static_cast<double>(e.dem_particles) * (22 * 8.0 + 12 * 120.0);
-    if (scene.effects.acoustic != "off" && scene.clusters.present) {
+    if (plan.coupled) {
       // The coupled scene keeps dR/dt, v_r, v_z and t of every acoustic
       // step for each cluster.
       e.memory_bytes += static_cast<double>(e.dem_clusters) * static_cast<double>(e.acoustic_steps) * 4 * 8.0;

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <utility>
 
+#include "plan/effect_plan.hpp"
+
 namespace sonodem {
 namespace {
 
@@ -42,8 +44,9 @@ void add(std::vector<ExpectedError>& out, const std::string& knob, double value,
 
 std::vector<ExpectedError> expected_errors(const Scene& s) {
   std::vector<ExpectedError> out;
+  const EffectPlan plan = plan_effects_as_resolved(s);
   // Study tables, `sonodem study accuracy` (full), 2026-12-14, 2-core EPYC.
-  if (s.effects.acoustic != "off") {
+  if (plan.acoustic_stage) {
     const auto& a = s.numerics.acoustic;
     if (a.time_scheme == "leapfrog" && a.spatial_order >= 4) {
       // acoustic_grid: crucible mode (1,1), leapfrog, order 6, C = 0.5:
@@ -67,12 +70,12 @@ std::vector<ExpectedError> expected_errors(const Scene& s) {
         "peak and valley of the sampled pressure 1 cm under the tip, against every acoustic step (the DEM "
         "always follows every step)");
   }
-  if (s.effects.bubbles == "rayleigh_plesset" || s.effects.bubbles == "keller_miksis") {
+  if (plan.bubble_model) {
     add(out, "numerics.bubble.relative_tolerance", s.numerics.bubble.relative_tolerance,
         {{1e-10, 2.566e-8}, {1e-9, 2.34e-7}, {1e-8, 1.851e-6}, {1e-7, 1.046e-5}, {1e-6, 5.007e-5}, {1e-4, 6.91e-5}},
         "R(t) of a Rayleigh-Plesset bubble at 0.15 MPa, max |R - R_ref| / R0 over 3 periods");
   }
-  if (s.effects.dem == "on") {
+  if (plan.dem) {
     const double f = s.numerics.dem.time_step_fraction;
     add(out, "numerics.dem.time_step_fraction", f,
         {{0.05, 3.253e-5}, {0.1, 1.271e-4}, {0.2, 5.222e-4}, {0.3, 1.126e-3}, {0.4, 2.009e-3}},

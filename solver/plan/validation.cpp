@@ -8,7 +8,7 @@
 #include "bubble/bubble_parameters.hpp"
 #include "acoustic/stability.hpp"
 #include "plan/acoustic_settings_for.hpp"
-#include "plan/effects.hpp"
+#include "plan/effect_plan.hpp"
 
 namespace sonodem {
 namespace {
@@ -49,11 +49,11 @@ double natural_frequency_or_nan(const Scene& s) {
 
 // The shortest period the bubble stage must resolve: the drive's or the
 // bubble's own.
-double shortest_period_or_nan(const Scene& s) {
+double shortest_period_or_nan(const Scene& s, const EffectPlan& plan) {
   const double w0 = natural_frequency_or_nan(s);
   double period = std::isfinite(w0) ? 2 * std::numbers::pi / w0 : kUnset;
   double drive_frequency = kUnset;
-  if (s.effects.acoustic != "off") {
+  if (plan.acoustic_stage) {
     drive_frequency = s.sonotrode.frequency_hz;  // the bubbles see the sonotrode's sound
   } else if (s.drive.waveform == PressureDrive::Waveform::kHarmonic) {
     drive_frequency = s.drive.harmonic.frequency_hz;
@@ -182,13 +182,13 @@ void check_dem(const Scene& s, FieldViolations& out) {
 }
 
 void check_bubble_numerics(const Scene& s, FieldViolations& out, bool single_bubble);
-void check_acoustic(const Scene& s, FieldViolations& out);
-void check_acoustic_time_step(const Scene& s, FieldViolations& out);
+void check_acoustic(const Scene& s, const EffectPlan& plan, FieldViolations& out);
+void check_acoustic_time_step(const Scene& s, const EffectPlan& plan, FieldViolations& out);
 
 // Largest acoustic grid a job may ask for (cells): ~2 GB of fields.
 constexpr double kMaxAcousticCells = 5e7;
 
-void check_acoustic(const Scene& s, FieldViolations& out) {
+void check_acoustic(const Scene& s, const EffectPlan& plan, FieldViolations& out) {
   const Crucible& c = s.crucible;
   check_open_low(out, "crucible.radius_m", c.radius_m, 0.0, 10.0);
   check_open_low(out, "crucible.liquid_height_m", c.liquid_height_m, 0.0, 10.0);
@@ -210,8 +210,7 @@ void check_acoustic(const Scene& s, FieldViolations& out) {
   // the cells' stiff local feedback makes the run crawl (at the old limit
   // 1e18 /m3, phi = 4e3 for R0 = 10 um: on a 5 mm grid no progress in 15 s
   // and a stop request still unanswered 45 s later).
-  if (s.effects.bubbles != "off" && s.bubbles.number_density_per_m3 > 0 &&
-      finite_positive(s.bubbles.equilibrium_radius_m)) {
+  if (plan.bubble_field && finite_positive(s.bubbles.equilibrium_radius_m)) {
     constexpr double kMaxVoidFraction = 0.1;
     const double r0 = s.bubbles.equilibrium_radius_m;
     const double bubble_volume = 4.0 / 3.0 * std::numbers::pi * r0 * r0 * r0;
@@ -237,7 +236,7 @@ void check_acoustic(const Scene& s, FieldViolations& out) {
   // update is centred on it, RK4's velocity stages never see it, which
   // mis-damps the bubbly mode and lets it grow (tests/physics/
   // test_bubbly_dispersion.cpp shows both).
-  if (n.time_scheme == "rk4" && s.effects.bubbles != "off" && s.bubbles.number_density_per_m3 > 0) {
+  if (n.time_scheme == "rk4" && plan.bubble_field) {
     out.push_back({"numerics.acoustic.time_scheme", "rk4", "leapfrog (with bubbles)",
                    "the bubble source is coupled by splitting, stable and 2nd order only with leapfrog; use "
                    "rk4 for bubble-free runs"});
@@ -250,7 +249,7 @@ void check_acoustic(const Scene& s, FieldViolations& out) {
                      fmt::format("{:.3g} cells; at most 5e7", cells)});
     }
   }
-  check_acoustic_time_step(s, out);
+  check_acoustic_time_step(s, plan, out);
 
   const Outputs& o = s.outputs;
   check_range(out, "outputs.probe_samples_per_period", o.probe_samples_per_period, 2.0, 1e5);
@@ -269,7 +268,7 @@ void check_acoustic(const Scene& s, FieldViolations& out) {
     }
   }
   // The coupled scene samples the melt at every cluster centre.
-  if (s.effects.dem == "on" && s.clusters.present) {
+  if (plan.coupled) {
     std::vector<Vec3> centres = s.clusters.centres_m;
     if (centres.empty()) {
       for (int row = 0; row < s.clusters.grid.rows; ++row) {
@@ -311,9 +310,9 @@ void check_acoustic(const Scene& s, FieldViolations& out) {
   }
 }
 
-void check_acoustic_time_step(const Scene& s, FieldViolations& out) {
+void check_acoustic_time_step(const Scene& s, const EffectPlan& plan, FieldViolations& out) {
   if (!out.empty()) return;  // the grid and scheme must be valid to know the limit
-  const acoustic::AcousticSettings settings = acoustic_settings_for(s);
+  const acoustic::AcousticSettings settings = acoustic_settings_for(s, plan);
   const double limit = acoustic::max_stable_time_step_s(settings);
   const double dt = s.numerics.acoustic.time_step_s;
   if (!std::isnan(dt) && !(dt > 0 && dt <= limit)) {
@@ -344,7 +343,7 @@ void resolve_defaults(Scene& s) {
   if (std::isnan(s.outputs.dem_sample_interval_s) && finite_positive(s.end_time_s)) {
     s.outputs.dem_sample_interval_s = s.end_time_s / 400.0;
   }
-  const double period = shortest_period_or_nan(s);
+  const double period = shortest_period_or_nan(s, plan_effects_as_resolved(s));
   if (std::isnan(s.numerics.bubble.max_step_s) && std::isfinite(period)) {
     s.numerics.bubble.max_step_s = period / 20.0;
   }
@@ -396,9 +395,12 @@ FieldViolations validate(const Scene& s) {
   check_range(out, "bubbles.initial_wall_velocity_m_s", b.initial_wall_velocity_m_s,
               -m.sound_speed_m_s, m.sound_speed_m_s, "|dR/dt| below the sound speed");
 
-  const bool bubble_stage = s.effects.bubbles != "off";
+  // The effects, resolved once; their violations follow the range checks.
+  FieldViolations effect_violations;
+  const EffectPlan plan = plan_effects(s, &effect_violations);
+  const bool bubble_stage = plan.bubble_model.has_value();
   // One bubble under a prescribed drive (no wave solver).
-  const bool single_bubble = bubble_stage && s.effects.acoustic == "off";
+  const bool single_bubble = plan.single_bubble;
   const PressureDrive& d = s.drive;
   if (single_bubble) {
   check_range(out, "drive.static_pressure_pa", d.static_pressure_pa, -m.ambient_pressure_pa, 1e9,
@@ -436,9 +438,9 @@ FieldViolations validate(const Scene& s) {
   }
   }  // single_bubble
 
-  check_effects(s, out);
-  if (s.effects.acoustic != "off") check_acoustic(s, out);
-  if (s.effects.dem == "on") check_dem(s, out);
+  out.insert(out.end(), effect_violations.begin(), effect_violations.end());
+  if (plan.acoustic_stage) check_acoustic(s, plan, out);
+  if (plan.dem) check_dem(s, out);
 
   if (bubble_stage) check_bubble_numerics(s, out, single_bubble);
   return out;

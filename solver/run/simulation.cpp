@@ -12,7 +12,8 @@
 #include "acoustic_stage/acoustic_stage_recorder.hpp"
 #include "dem_stage/dem_stage.hpp"
 #include "core/solver_error.hpp"
-#include "plan/effects.hpp"
+#include "plan/cost_estimate.hpp"
+#include "plan/effect_plan.hpp"
 #include "plan/validation.hpp"
 
 namespace sonodem {
@@ -58,20 +59,23 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
                                             problems.size() - 1));
   }
 
+  // The scene's effects, resolved once: every stage below is built from
+  // this plan, and the result records what it says runs.
+  const EffectPlan plan = plan_effects(scene);
   RunReport report;
-  report.effects = active_effects(scene);
+  report.effects = plan.effects;
   sink.set_effects(report.effects);
 
   // Build only the stages the effects ask for: a stage that is off is never
   // constructed, declares no output and allocates nothing.
   std::optional<SingleBubbleStage> bubble;
-  if (scene.effects.bubbles != "off" && scene.effects.acoustic == "off") {
-    bubble.emplace(scene);
+  if (plan.single_bubble) {
+    bubble.emplace(scene, plan);
     bubble->declare_outputs(sink);
   }
   // The acoustic stage, or its stored record from an earlier job with the
   // same acoustic inputs (then the stage is never built).
-  const bool acoustic = scene.effects.acoustic != "off";
+  const bool acoustic = plan.acoustic_stage;
   std::optional<AcousticStageRecord> reused;
   std::optional<CacheReservation> reservation;
   if (acoustic && reuse.cache != nullptr && !reuse.key.empty()) {
@@ -79,15 +83,15 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
     if (!reused) reservation.emplace(reuse.cache, reuse.key);
   }
   std::optional<AcousticStage> cavitation;
-  if (acoustic && !reused) cavitation.emplace(scene);
+  if (acoustic && !reused) cavitation.emplace(scene, plan);
   std::optional<dem::DemStage> particles;
-  if (scene.effects.dem == "on") {
-    particles.emplace(scene);
+  if (plan.dem) {
+    particles.emplace(scene, plan);
     particles->declare_outputs(sink);
   }
   // The coupled scene (one way): the sound drives the bubbles, and the
   // dR/dt of the cell under each cluster's centre is that cluster's pulse.
-  const bool coupled = acoustic && particles && scene.clusters.present;
+  const bool coupled = plan.coupled;
   if (coupled && cavitation) {
     std::vector<std::string> names;
     for (const auto& c : particles->clusters()) names.push_back(c.name);
@@ -181,8 +185,7 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
         cavitation ? cavitation->trace_velocity_z_m_s() : reused ? reused->trace_velocity_z_m_s : kNoTraces;
     if (coupled && !report.cancelled) {
       particles->set_pulse_traces(trace_time, trace_wall_velocity);
-      const auto& forces = scene.effects.fluid_forces;
-      if (std::find(forces.begin(), forces.end(), "acoustic_flow") != forces.end()) {
+      if (plan.fluid_forces.has(dem::FluidForce::kAcousticFlow)) {
         // The cluster frame's x is the radial direction of a centre at
         // x > 0 (and v_r vanishes on the axis); its y is the crucible's z.
         std::vector<dem::AcousticFlowTrace> flows;

@@ -44,6 +44,7 @@ struct HertzNormal {
   static constexpr const char* keyword = "hertz";
   // Beyond contact (delta < 0) there is no force.
   static double interaction_overlap_m(const PairProperties&) { return 0.0; }
+  static double rest_overlap_m(const PairProperties&) { return 0.0; }
   static NormalResult evaluate(const PairProperties& pair, double overlap_m, ContactHistory& history);
   // P' of the sliding limit T = eta P' (P for Hertz).
   static double sliding_normal_load_n(const PairProperties& pair, double normal_force_n);
@@ -53,6 +54,8 @@ struct JkrNormal {
   static constexpr const char* keyword = "jkr";
   // A bonded pair interacts down to this (negative) overlap: delta_f.
   static double interaction_overlap_m(const PairProperties& pair) { return pair.jkr_break_overlap_m; }
+  // At rest a bonded pair sits at delta_0, where P = 0.
+  static double rest_overlap_m(const PairProperties& pair) { return pair.jkr_zero_load_overlap_m; }
   // Forms on approach at delta = 0; once bonded, holds in tension until
   // delta < delta_f (where P = -5/9 P_c), then breaks (history reset).
   static NormalResult evaluate(const PairProperties& pair, double overlap_m, ContactHistory& history);
@@ -62,6 +65,7 @@ struct JkrNormal {
 struct DmtNormal {
   static constexpr const char* keyword = "dmt";
   static double interaction_overlap_m(const PairProperties&) { return 0.0; }
+  static double rest_overlap_m(const PairProperties&) { return 0.0; }
   static NormalResult evaluate(const PairProperties& pair, double overlap_m, ContactHistory& history);
   static double sliding_normal_load_n(const PairProperties& pair, double normal_force_n);  // P + 4 pi gamma R*
 };

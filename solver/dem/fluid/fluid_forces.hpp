@@ -21,6 +21,32 @@
 
 namespace sonodem::dem {
 
+// The fluid forces a run applies, as bits (effects.fluid_forces resolved
+// by the effect plan): the per-particle force routine tests one bit per
+// force, never a string.
+enum class FluidForce : unsigned {
+  kDrag = 1u << 0,
+  kBuoyancy = 1u << 1,
+  kPressureGradient = 1u << 2,
+  kSaffman = 1u << 3,
+  kMagnus = 1u << 4,
+  // Not a force of its own: the acoustic velocity at the cluster's centre,
+  // added to the fluid that drag and the pressure-gradient force see.
+  kAcousticFlow = 1u << 5,
+};
+
+class FluidForceSet {
+ public:
+  constexpr FluidForceSet() = default;
+  constexpr void add(FluidForce f) { bits_ |= static_cast<unsigned>(f); }
+  constexpr bool has(FluidForce f) const { return (bits_ & static_cast<unsigned>(f)) != 0; }
+  constexpr bool empty() const { return bits_ == 0; }
+  constexpr bool operator==(const FluidForceSet&) const = default;
+
+ private:
+  unsigned bits_ = 0;
+};
+
 // The fluid at a particle centre.
 struct FluidSample {
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();             // v [m/s]

@@ -1,0 +1,49 @@
+// One DEM system run to its end: the time loop around DemSystem::step,
+// templated on the contact laws so the pair loop is composed at compile
+// time. The stage supplies what happens between steps (sampling, checks,
+// progress, stop) as two callables that run once per step and once per
+// poll interval, never per particle or per pair; the per-particle fluid
+// forces are called directly.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "coupling/fluid_coupling.hpp"
+#include "dem/dem_system.hpp"
+
+namespace sonodem::dem {
+
+struct SystemLoop {
+  DemSystem& system;
+  const FluidCoupling& fluid;
+  // The index of each particle's cluster among this system's fluid fields.
+  const std::vector<int>& local_cluster;
+  // Before every step and once at the end: records what is due at the
+  // current time; true when the run has reached its end.
+  std::function<bool()> observe;
+  // Every poll_every_steps steps: checks the state (throws SolverError) and
+  // says whether the run must stop early.
+  std::function<bool()> poll;
+  std::int64_t poll_every_steps = 256;
+};
+
+template <class Normal, class Tangential>
+void run_system_loop(SystemLoop& loop) {
+  DemSystem& system = loop.system;
+  const FluidCoupling& fluid = loop.fluid;
+  const std::vector<int>& local_cluster = loop.local_cluster;
+  auto body_force = [&](std::size_t k, const Eigen::Vector3d& x, const Eigen::Vector3d& v,
+                        const Eigen::Vector3d& w, double t, Eigen::Vector3d& force, Eigen::Vector3d& torque) {
+    const auto& p = system.particles();
+    fluid.add(local_cluster[p.cluster[k]], x, v, w, p.radius_m[k], p.mass_kg[k], t, force, torque);
+  };
+  system.initialise<Normal, Tangential>(body_force);  // contacts at t = 0
+  while (!loop.observe()) {
+    system.step<Normal, Tangential>(body_force);
+    if (system.step_count() % loop.poll_every_steps == 0 && loop.poll()) break;
+  }
+}
+
+}  // namespace sonodem::dem
