@@ -15,7 +15,7 @@ interact), each with its own velocities.
 
 Both codes get the same time step, 0.1 T_R with
 T_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766), G = E / (2 (1 + nu))
-(PHYSICS.md section 4), and the same step count. The SonoDEM end time is
+(docs/physics.md section 4), and the same step count. The SonoDEM end time is
 steps * dt exactly (its loop stops at t >= end - dt/2).
 
 Usage:
@@ -33,7 +33,7 @@ import sys
 import h5py
 import numpy as np
 
-# The example scene `pulse` (PHYSICS.md section 1): R_p, E, nu, rho, eta, gamma.
+# The example scene `pulse` (docs/physics.md section 1): R_p, E, nu, rho, eta, gamma.
 RADIUS = 5e-6
 YOUNG = 450e9
 POISSON = 0.185

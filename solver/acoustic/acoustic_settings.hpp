@@ -23,13 +23,13 @@ TimeScheme parse_time_scheme(std::string_view keyword);
 std::string_view time_scheme_name(TimeScheme scheme);
 
 enum class Geometry {
-  axisymmetric,  // the (r, z) cross-section of a cylindrical crucible (PHYSICS.md section 1)
+  axisymmetric,  // the (r, z) cross-section of a cylindrical crucible (docs/physics.md section 1)
   planar_z,      // 1-D along z only (a column of unit cross-section), for verification
 };
 
 struct Medium {
   double density_kg_m3 = 2375.0;    // rho
-  double sound_speed_m_s = 4600.0;  // c; the stiffness is rho c^2 (PHYSICS.md: not Table IV's K)
+  double sound_speed_m_s = 4600.0;  // c; the stiffness is rho c^2 (docs/physics.md: not Table IV's K)
 };
 
 // An axial rigid body of radius r_s from the free surface down to z = -d;
@@ -68,7 +68,7 @@ struct AcousticSettings {
   bool check_stability = true;
 };
 
-// The paper's crucible (PHYSICS.md section 1: a = 6 cm, H = 17.5 cm, liquid
+// The paper's crucible (docs/physics.md section 1: a = 6 cm, H = 17.5 cm, liquid
 // Al) on a grid of about cell_size_m (N = round(length / cell_size)), with
 // the 20 mm sonotrode tip immersed 2 cm at 17.7 kHz and 5 um amplitude, and
 // time_step_s = courant_fraction x the scheme's limit. Meant for benchmarks

@@ -1,4 +1,4 @@
-// The acoustic wave solver of the crucible (PHYSICS.md section 2):
+// The acoustic wave solver of the crucible (docs/physics.md section 2):
 //
 //   dp/dt + rho c^2 div(v) = S      (S: bubble source rho c^2 dphi/dt, see SourceHook)
 //   dv/dt + grad(p) / rho  = 0

@@ -22,7 +22,7 @@
 //   scheme     order   kappa_max   C (1-D)   C (2-D)
 //   leapfrog   2       2           1         0.7071
 //   leapfrog   4       7/3         0.8571    0.6061
-//   leapfrog   6       2.48333     0.8054    0.5695   (PHYSICS.md: 0.805, 0.570)
+//   leapfrog   6       2.48333     0.8054    0.5695   (docs/physics.md: 0.805, 0.570)
 //   rk4        2       2           1.4142    1
 //   rk4        4       7/3         1.2122    0.8571
 //   rk4        6       2.48333     1.1390    0.8054

@@ -1,4 +1,4 @@
-// Staggered first-derivative stencils of order 2, 4 and 6 (PHYSICS.md
+// Staggered first-derivative stencils of order 2, 4 and 6 (docs/physics.md
 // section 2): on a grid where u lives at the points x +- (j - 1/2) h,
 //
 //   du/dx(x) ~ (1/h) sum_{j=1..G} w_j [u(x + (j - 1/2) h) - u(x - (j - 1/2) h)]

@@ -1,4 +1,4 @@
-// What is measured on a cluster (PHYSICS.md section 6): the dispersion
+// What is measured on a cluster (docs/physics.md section 6): the dispersion
 // D_agg of paper eq. 12 and the sub-clusters (connected components of the
 // contact graph).
 #pragma once

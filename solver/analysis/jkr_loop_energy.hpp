@@ -1,7 +1,7 @@
 // The energy one JKR loading-unloading cycle dissipates under displacement
 // control: the contact forms at delta = 0 and is lost from the stable branch
 // between 0 and delta_f, so W = integral_{delta_f}^{0} (-P) d(delta).
-// Integrated (Simpson) along the parametric JKR curve of PHYSICS.md,
+// Integrated (Simpson) along the parametric JKR curve of docs/physics.md,
 //   delta(a) = a^2/R* - sqrt(4 pi gamma a / E*),
 //   P(a)     = 4 E* a^3 / (3 R*) - 4 sqrt(pi gamma E* a^3),
 // from a_f = a0 / 6^(2/3) (where d(delta)/da = 0) to the a where delta = 0.

@@ -1,6 +1,6 @@
 // The paper's Table VI for one cluster: each valley of the dR/dt trace and
 // the peak that follows it, with the valley-to-peak swing (what drives
-// breakup, PHYSICS.md section 6).
+// breakup, docs/physics.md section 6).
 #pragma once
 
 #include <span>

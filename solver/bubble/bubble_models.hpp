@@ -6,7 +6,7 @@
 // chosen once per run (the BubbleModel template argument of
 // wall_acceleration) and the compiler sees straight-line code.
 //
-// Pressures, PHYSICS.md section 3:
+// Pressures, docs/physics.md section 3:
 //   acoustic_pressure  p      the prescribed (or wave-solver) pressure at the
 //                             bubble, positive = compression;
 //   static_pressure    p_inf  an extra static pressure (hydrostatic head);
@@ -42,7 +42,7 @@ inline double gas_pressure(const BubbleParameters& b, double radius) {
          std::pow(b.equilibrium_radius / radius, 3.0 * b.polytropic_exponent);
 }
 
-// Liquid pressure on the outside of the wall, PHYSICS.md's
+// Liquid pressure on the outside of the wall, docs/physics.md's
 // p_B = p_b + p_v - 2 sigma / R - 4 mu R' / R (the normal-stress balance).
 inline double wall_liquid_pressure(const BubbleParameters& b, double radius, double wall_velocity,
                                    double gas) {
@@ -50,7 +50,7 @@ inline double wall_liquid_pressure(const BubbleParameters& b, double radius, dou
          4.0 * b.viscosity * wall_velocity / radius;
 }
 
-// Rayleigh-Plesset, exactly PHYSICS.md:
+// Rayleigh-Plesset, exactly docs/physics.md:
 //   R R'' + (3/2) R'^2 = p_s / rho,
 //   p_s = p_b + p_v - 2 sigma / R - 4 mu R' / R - p_0 - p_inf - p.
 inline double rayleigh_plesset_acceleration(const BubbleParameters& b, double radius,

@@ -7,7 +7,7 @@
 
 namespace sonodem {
 
-// SI units throughout; names follow PHYSICS.md section 3.
+// SI units throughout; names follow docs/physics.md section 3.
 struct BubbleParameters {
   double density;               // rho [kg/m3]
   double sound_speed;           // c [m/s] (Keller-Miksis and the Mach check)
@@ -21,7 +21,7 @@ struct BubbleParameters {
 };
 
 // p_g0 is chosen so that R = R0, dR/dt = 0 is at rest when neither a drive
-// nor a static extra pressure acts (PHYSICS.md's equilibrium convention).
+// nor a static extra pressure acts (docs/physics.md's equilibrium convention).
 BubbleParameters make_bubble_parameters(const Melt& melt, const Bubbles& bubbles);
 
 // Undamped linear natural frequency with surface tension [rad/s]:

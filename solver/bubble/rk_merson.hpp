@@ -19,7 +19,7 @@
 // Time is LOCAL: advance() integrates from tau = 0 to tau = duration, and
 // the caller adds its own time origin when it evaluates a drive. Near a
 // bubble collapse the step falls to ~1e-18 s while the simulated time is
-// ~1e-4 s; a global time t + h would lose the step in rounding (PHYSICS.md
+// ~1e-4 s; a global time t + h would lose the step in rounding (docs/physics.md
 // section 3), a local time restarted every output interval keeps it.
 #pragma once
 

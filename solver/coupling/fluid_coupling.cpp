@@ -77,7 +77,7 @@ void FluidCoupling::add(int cluster, const Eigen::Vector3d& x, const Eigen::Vect
   if (pressure_gradient_) force += pressure_gradient_force(fluid, mass_kg, particle_density_kg_m3_);
   if (saffman_) force += saffman_lift_force(fluid, v, radius_m);
   if (magnus_) {
-    // PHYSICS.md writes the Magnus terms with (w/2 - Omega); taken
+    // docs/physics.md writes the Magnus terms with (w/2 - Omega); taken
     // literally (w the particle's spin) the torque would spin a particle up
     // without bound. We use the classical forms: the rotational drag torque
     // 8 pi mu R^3 (Omega/2 - w), which opposes relative rotation, and the

@@ -1,4 +1,4 @@
-// The pulse model of PHYSICS.md section 5: a velocity pulse spreading
+// The pulse model of docs/physics.md section 5: a velocity pulse spreading
 // spherically from a cluster's initial centre c. Its radial fluid velocity
 // is U(t) = dR/dt (of the cell holding c) within 5 R_b of the centre and
 // decays as 1/r^2 beyond (constant volume flow rate):

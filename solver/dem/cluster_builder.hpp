@@ -1,4 +1,4 @@
-// Cluster geometry for the DEM scenes (PHYSICS.md section 1: clusters of 55
+// Cluster geometry for the DEM scenes (docs/physics.md section 1: clusters of 55
 // densely packed particles in a 6 x 9 grid).
 //
 // fcc_cluster and random_dense_cluster return particle centres in a local
@@ -60,7 +60,7 @@ std::vector<Eigen::Vector3d> random_dense_cluster(int count, double radius_m,
 // Cluster centres of a rows x columns grid in the (x, y) plane, z = 0,
 // numbered row-major from cluster 1 (element k - 1 is cluster k): column c
 // at x = first_x + c column_spacing, row r at y = first_y - r row_spacing
-// (y negative downwards, as in the paper). The paper's grid (PHYSICS.md
+// (y negative downwards, as in the paper). The paper's grid (docs/physics.md
 // section 1): grid_centres(6, 9, 0.0, -0.03, 0.005, 0.01), so cluster 23
 // is at (0.02, -0.05).
 std::vector<Eigen::Vector3d> grid_centres(int rows, int columns, double first_x_m, double first_y_m,

@@ -17,7 +17,7 @@ void resolve_defaults(Scene& scene);
 // Checks a scene whose defaults were resolved. Empty = valid.
 FieldViolations validate(const Scene& scene);
 
-// The Rayleigh time of the scene's particles (PHYSICS.md section 4):
+// The Rayleigh time of the scene's particles (docs/physics.md section 4):
 // T_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766), G = E / (2 (1 + nu)).
 double rayleigh_time_s(const Particles& particles);
 

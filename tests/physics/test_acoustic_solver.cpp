@@ -1,4 +1,4 @@
-// Physics tests of the acoustic wave solver (PHYSICS.md section 2).
+// Physics tests of the acoustic wave solver (docs/physics.md section 2).
 //
 // References the solver does not compute itself: the eigenfrequencies of
 // the closed crucible (Bessel zeros), the 1-D standing wave, the spherical
@@ -29,7 +29,7 @@ namespace sonodem::acoustic {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-// Liquid Al (PHYSICS.md section 1) and the paper's crucible.
+// Liquid Al (docs/physics.md section 1) and the paper's crucible.
 constexpr double kRho = 2375.0, kC = 4600.0;
 constexpr double kRadius = 0.06, kHeight = 0.175;
 // Zeros of J1 (= of J0'), j'_{0,m}.
@@ -85,7 +85,7 @@ double fitted_slope(const std::vector<double>& h, const std::vector<double>& err
 
 // ---------------------------------------------------------------------------
 // Stability limit: derived from the amplification factors and the modified
-// wavenumber, it must reproduce PHYSICS.md's numbers.
+// wavenumber, it must reproduce docs/physics.md's numbers.
 
 TEST(AcousticStability, DerivedLimitsMatchTheoryAndPhysicsMd) {
   // Amplification limits on the imaginary axis: 2 (leapfrog), 2 sqrt 2
@@ -102,9 +102,9 @@ TEST(AcousticStability, DerivedLimitsMatchTheoryAndPhysicsMd) {
   EXPECT_NEAR(max_modified_wavenumber(2), 2.0, 1e-12);
   EXPECT_NEAR(max_modified_wavenumber(4), 7.0 / 3.0, 1e-12);
   EXPECT_NEAR(max_modified_wavenumber(6), 2.0 * (75.0 / 64 + 25.0 / 384 + 3.0 / 640), 1e-12);
-  // PHYSICS.md: leapfrog + 6-point stencil, 0.805 (1-D) and 0.570 (2-D).
+  // docs/physics.md: leapfrog + 6-point stencil, 0.805 (1-D) and 0.570 (2-D).
   // The derivation gives 0.80537 and 0.56948 (= 0.80537 / sqrt 2; to three
-  // decimals 0.569, which PHYSICS.md rounds up), so +-1e-3.
+  // decimals 0.569, which docs/physics.md rounds up), so +-1e-3.
   EXPECT_NEAR(stability_limit_courant(6, TimeScheme::leapfrog, 1), 0.805, 1e-3);
   EXPECT_NEAR(stability_limit_courant(6, TimeScheme::leapfrog, 2), 0.570, 1e-3);
   EXPECT_NEAR(stability_limit_courant(6, TimeScheme::leapfrog, 2) * std::sqrt(2.0),
@@ -197,7 +197,7 @@ TEST(AcousticStability, BoundedJustBelowTheLimitAndBlowsUpJustAbove) {
 // Test 1: eigenfrequencies of the closed crucible. The analytic modes with
 // a rigid side wall and bottom and p = 0 at z = 0 are
 //   p = J0(j'_{0,m} r / a) sin((2n+1) pi z / (2H)) cos(w t)
-// (sin, with z from the surface: PHYSICS.md's origin; the brief's cos form
+// (sin, with z from the surface: docs/physics.md's origin; the brief's cos form
 // measures z from the bottom), f = (c / 2 pi) sqrt((j'_{0,m}/a)^2 +
 // ((2n+1) pi / 2H)^2). Start from the shape at rest, follow its projection
 // (r-weighted) onto the shape, and count zero crossings over 10 periods.

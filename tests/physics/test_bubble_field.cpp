@@ -1,9 +1,9 @@
-// Physics tests of the per-cell bubble field (PHYSICS.md section 3, one
+// Physics tests of the per-cell bubble field (docs/physics.md section 3, one
 // representative bubble per acoustic cell).
 //
 // References the field does not compute itself: the single-bubble stage
 // (its own drive evaluation, sampling and run loop) for the two-time-scale
-// coupling, the linear RP response written out here from PHYSICS.md, and
+// coupling, the linear RP response written out here from docs/physics.md, and
 // exact invariants (rest, empty cells, thread-count independence). Each
 // tolerance is stated next to its check with the reason for its size.
 #include <gtest/gtest.h>
@@ -33,7 +33,7 @@ namespace {
 using test_support::MemorySink;
 constexpr double kPi = std::numbers::pi;
 
-// Liquid aluminium (the scene defaults, PHYSICS.md section 1) with a chosen
+// Liquid aluminium (the scene defaults, docs/physics.md section 1) with a chosen
 // R0 and viscosity, and its linear constants written out here.
 struct Liquid {
   double rho = 2375.0, c = 4600.0, mu = 1.0e-3, sigma = 0.860, p_v = 0.0, p0 = 101325.0;

@@ -1,13 +1,13 @@
 // Physics test (issue 4): the bubbly liquid in the linear regime. The wave
 // solver coupled to the bubble field (acoustic_solver.hpp's SourceHook, wired
 // as AcousticStage does) must reproduce the model's OWN linear dispersion
-// relation (PHYSICS.md section 3; wave equation + Rayleigh-Plesset, polytropic
+// relation (docs/physics.md section 3; wave equation + Rayleigh-Plesset, polytropic
 // gas, viscous liquid, no thermal damping):
 //
 //   k^2 = w^2 / c^2 + 4 pi n0 R0 w^2 / (w0^2 - w^2 + 2 i b w),
 //   b = 2 mu / (rho R0^2),  w0^2 = (3 kappa p_g0 - 2 sigma / R0) / (rho R0^2).
 //
-// PHYSICS.md's sign of 2 i b w is that of p ~ exp(i (w t - k z)): a root
+// docs/physics.md's sign of 2 i b w is that of p ~ exp(i (w t - k z)): a root
 // w = w_r + i gamma with gamma > 0 is a wave oscillating at w_r and decaying
 // as exp(-gamma t).
 //
@@ -37,7 +37,7 @@
 // dw_r/dk of the branch); the assertion is on gamma, which is what the
 // temporal experiment measures without a further model.
 //
-// Cases (R0 = 10 um in liquid Al, PHYSICS.md defaults: w0 = 2.027e6 rad/s,
+// Cases (R0 = 10 um in liquid Al, docs/physics.md defaults: w0 = 2.027e6 rad/s,
 // f0 = 323 kHz, b = 8421 1/s): void fractions phi0 = 1e-6, 1e-5, 1e-4, each
 // at two wavenumbers:
 //   "below": k puts the mixture branch at w = 0.3 w0 (c_ph = 4253, 2801,
@@ -117,7 +117,7 @@ using cplx = std::complex<double>;
 constexpr double kPi = std::numbers::pi;
 constexpr cplx kI{0.0, 1.0};
 
-// Liquid aluminium, PHYSICS.md section 1 defaults, and its linear bubble
+// Liquid aluminium, docs/physics.md section 1 defaults, and its linear bubble
 // constants written out here (not taken from the solver).
 struct Liquid {
   double rho = 2375.0, c = 4600.0, mu = 1.0e-3, sigma = 0.860, p_v = 0.0, p0 = 101325.0;

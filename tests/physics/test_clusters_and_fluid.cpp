@@ -1,9 +1,9 @@
 // Physics tests of the cluster geometry, the aggregate metrics, the fluid
-// force kernels and the pulse field (PHYSICS.md sections 1, 4, 5, 6).
+// force kernels and the pulse field (docs/physics.md sections 1, 4, 5, 6).
 //
 // References are computed here independently of the code under test: FCC
 // shells and bonds from integer lattice coordinates, the JKR equilibrium
-// overlap from the PHYSICS.md formulas, D_agg of configurations whose
+// overlap from the docs/physics.md formulas, D_agg of configurations whose
 // centroid distances are known in closed form, the drag law written out
 // from the Di Felice formula, and the pulse field's material derivative by
 // finite differences along a fluid-particle path. Each tolerance is stated
@@ -36,7 +36,7 @@ using Eigen::Vector3d;
 using Points = std::vector<Vector3d>;
 
 // ---------------------------------------------------------------------------
-// The paper's particles (PHYSICS.md section 1) and melt.
+// The paper's particles (docs/physics.md section 1) and melt.
 constexpr double kRadius = 5e-6;
 constexpr double kYoungs = 450e9;
 constexpr double kPoisson = 0.185;
@@ -45,7 +45,7 @@ constexpr double kParticleDensity = 2600.0;
 constexpr double kMeltDensity = 2375.0;
 constexpr double kMeltViscosity = 1.0e-3;
 
-// Zero-load JKR overlap of two equal particles, from PHYSICS.md section 4:
+// Zero-load JKR overlap of two equal particles, from docs/physics.md section 4:
 // R* = R/2, 1/E* = 2 (1 - nu^2) / E, a0 = (9 pi gamma R*^2 / E*)^(1/3),
 // delta0 = a0^2 / (3 R*).
 double jkr_zero_load_overlap() {
@@ -336,7 +336,7 @@ TEST(RandomDenseCluster, RefusesBadArguments) {
 }
 
 // ---------------------------------------------------------------------------
-// Grid of the paper (PHYSICS.md section 1)
+// Grid of the paper (docs/physics.md section 1)
 
 TEST(ClusterGrid, PaperNumberingPutsClusterTwentyThreeAtTwoCmMinusFiveCm) {
   const Points c = dem::grid_centres(6, 9, 0.0, -0.03, 0.005, 0.01);
@@ -441,7 +441,7 @@ TEST(Subclusters, FccClusterContactGraphIsOneComponent) {
 }
 
 // ---------------------------------------------------------------------------
-// Fluid forces (PHYSICS.md section 4 table)
+// Fluid forces (docs/physics.md section 4 table)
 
 dem::FluidSample melt_moving_at(const Vector3d& v) {
   dem::FluidSample f;
@@ -615,7 +615,7 @@ TEST(Magnus, ClassicalFormsOpposeRelativeSpinAndLiftLikeABall) {
 }
 
 // ---------------------------------------------------------------------------
-// Pulse field (PHYSICS.md section 5)
+// Pulse field (docs/physics.md section 5)
 
 constexpr double kBubbleRadius = 10e-6;  // core radius a = 5 R_b = 50 um
 

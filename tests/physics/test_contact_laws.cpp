@@ -1,4 +1,4 @@
-// Physics tests of the DEM contact laws (PHYSICS.md section 4).
+// Physics tests of the DEM contact laws (docs/physics.md section 4).
 //
 // Every check compares with something the contact code does not compute
 // itself: the pair properties and scales written out by hand here, the
@@ -25,7 +25,7 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// The paper's particles (PHYSICS.md section 1): R = 5 um, E = 450 GPa,
+// The paper's particles (docs/physics.md section 1): R = 5 um, E = 450 GPa,
 // nu = 0.185, rho = 2600 kg/m3, eta = 0.3, gamma = 0.2 J/m2.
 constexpr double kRadius = 5e-6;
 constexpr double kE = 450e9;
@@ -55,7 +55,7 @@ constexpr double kRStar = kRadius / 2.0;
 const double kEStar = kE / (2.0 * (1.0 - kNu * kNu));
 const double kGStar = kE / (4.0 * (2.0 - kNu) * (1.0 + kNu));
 
-// ---- Independent JKR curve (PHYSICS.md): parametric in the contact radius.
+// ---- Independent JKR curve (docs/physics.md): parametric in the contact radius.
 double jkr_delta_of_a(double a, double gamma) {
   return a * a / kRStar - std::sqrt(4.0 * kPi * gamma * a / kEStar);
 }

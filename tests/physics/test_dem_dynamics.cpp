@@ -29,7 +29,7 @@ Material paper_material(double gamma) {
 
 double sphere_mass(double r, double rho) { return rho * 4.0 / 3.0 * kPi * r * r * r; }
 
-// The paper's Rayleigh time for R = 5 um, computed here from PHYSICS.md.
+// The paper's Rayleigh time for R = 5 um, computed here from docs/physics.md.
 double rayleigh_time(double r = 5e-6) {
   const double g = 450e9 / (2 * (1 + 0.185));
   return kPi * r * std::sqrt(2600 / g) / (0.1631 * 0.185 + 0.8766);

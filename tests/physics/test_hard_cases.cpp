@@ -100,9 +100,9 @@ void expect_clear_solver_error(const SceneRun& r, double end_time_s, const std::
 }
 
 // ---------------------------------------------------------------------------
-// Bubbles (single-bubble stage, PHYSICS.md section 3).
+// Bubbles (single-bubble stage, docs/physics.md section 3).
 
-// Liquid Al of PHYSICS.md section 1 (the scene defaults), written out.
+// Liquid Al of docs/physics.md section 1 (the scene defaults), written out.
 struct Liquid {
   double rho = 2375.0, c = 4600.0, mu = 1.0e-3, sigma = 0.860, p0 = 101325.0, kappa = 1.4;
   double p_g0(double r0) const { return p0 + 2.0 * sigma / r0; }
@@ -388,7 +388,7 @@ TEST(HardCasesBubbles, TwoHundredCyclesOfChaoticOscillationStayBounded) {
 }
 
 // ---------------------------------------------------------------------------
-// Acoustics (PHYSICS.md section 2).
+// Acoustics (docs/physics.md section 2).
 
 constexpr double kRho = 2375.0, kC = 4600.0;
 
@@ -652,7 +652,7 @@ TEST(HardCasesAcoustics, AFailingBubbleFieldStopsWithTheSimTimeAndKeepsEarlierSa
 }
 
 // ---------------------------------------------------------------------------
-// DEM (PHYSICS.md section 4).
+// DEM (docs/physics.md section 4).
 
 namespace d = dem;
 
@@ -901,7 +901,7 @@ TEST(HardCasesDem, ClustersOnTheAxisAndNearTheWallsGetFiniteTraces) {
   EXPECT_NE(problems[0].value.find("cluster 2 "), std::string::npos) << problems[0].value;
 }
 
-// The JKR stable branch as a function of the contact radius a (PHYSICS.md
+// The JKR stable branch as a function of the contact radius a (docs/physics.md
 // section 4), and its potential U with P = dU/d(delta), U = 0 where the
 // contact forms (delta = 0): integrating P delta'(a) in closed form,
 //   U(a) = 8 E* a^5 / (15 R*^2) - (8 / (3 R*)) sqrt(pi gamma E*) a^(7/2) + 2 pi gamma a^2 - U(a(0)).
@@ -1105,7 +1105,7 @@ TEST(HardCasesDem, RepeatedMakeAndBreakLosesExactlyTheJkrLoopEnergy) {
   const d::PairProperties pair = d::make_pair_properties(kR, kR, mass, mass, m, m);
   const JkrBranch branch{pair.effective_modulus_pa, pair.effective_radius_m, gamma};
   const double loop = branch.potential(pair.jkr_break_overlap_m);  // W
-  // The same W as the loop integral of PHYSICS.md's curve (Simpson, 1e-6).
+  // The same W as the loop integral of docs/physics.md's curve (Simpson, 1e-6).
   {
     const int n = 20000;
     const double a_lo = branch.a_break(), a_hi = branch.a_form(), h = (a_hi - a_lo) / n;

@@ -1,4 +1,4 @@
-// The paper's qualitative findings (Manoylov et al. 2017, PHYSICS.md
+// The paper's qualitative findings (Manoylov et al. 2017, docs/physics.md
 // section 6), reproduced by the coupled model on a reduced version of its
 // scene: five of the 54 cluster positions (under the tip; 2 cm out in the
 // first row; on the axis and at cluster 23's place in the third row; the

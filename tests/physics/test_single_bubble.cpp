@@ -1,10 +1,10 @@
-// Physics tests of the single-bubble stage (PHYSICS.md section 3).
+// Physics tests of the single-bubble stage (docs/physics.md section 3).
 //
 // Every test compares against something the solver does not compute
 // itself: linear theory written out here, the Rayleigh collapse time, an
 // equilibrium radius found by bisection, or a classic RK4 reference
 // integration of Rayleigh-Plesset implemented in this file from the
-// equations in PHYSICS.md. Each tolerance is stated next to its check with
+// equations in docs/physics.md. Each tolerance is stated next to its check with
 // the reason for its size.
 #include <gtest/gtest.h>
 
@@ -37,7 +37,7 @@ using test_support::MemorySink;
 constexpr double kPi = std::numbers::pi;
 
 // ---------------------------------------------------------------------------
-// Independent reference: liquid aluminium of PHYSICS.md section 1 and the
+// Independent reference: liquid aluminium of docs/physics.md section 1 and the
 // linear theory of section 3, written out here rather than taken from
 // bubble_parameters.cpp.
 
@@ -49,7 +49,7 @@ struct ReferenceLiquid {
     return std::sqrt((3.0 * kappa * p_g0() - 2.0 * sigma / r0) / (rho * r0 * r0));
   }
   double b() const { return 2.0 * mu / (rho * r0 * r0); }
-  // PHYSICS.md: R R'' + 3/2 R'^2 = p_s / rho with the drive p counted once.
+  // docs/physics.md: R R'' + 3/2 R'^2 = p_s / rho with the drive p counted once.
   double rp_acceleration(double r, double v, double p, double p_inf = 0.0) const {
     const double p_b = p_g0() * std::pow(r0 / r, 3.0 * kappa);
     const double p_s = p_b + p_v - 2.0 * sigma / r - 4.0 * mu * v / r - p0 - p_inf - p;
@@ -780,7 +780,7 @@ TEST(SingleBubbleHardCases, StepLimitFailsWithAClearError) {
 }
 
 TEST(SingleBubbleHardCases, RayleighPlessetRecordsLeavingItsRangeOfValidity) {
-  // PHYSICS.md: at 0.5 MPa a 10 um bubble collapses with |dR/dt| >> c
+  // docs/physics.md: at 0.5 MPa a 10 um bubble collapses with |dR/dt| >> c
   // under RP. One warning, naming the model, the Mach number and the limit.
   SceneSpec spec;
   spec.drive_amplitude = 0.5e6;

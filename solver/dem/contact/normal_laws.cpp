@@ -1,4 +1,4 @@
-// Normal contact laws of PHYSICS.md section 4: Hertz, JKR (displacement
+// Normal contact laws of docs/physics.md section 4: Hertz, JKR (displacement
 // controlled, Thornton & Yin 1991 / Thornton & Ning 1998) and DMT.
 //
 // Who writes what in ContactHistory: evaluate() keeps `bonded` and
@@ -15,7 +15,7 @@ namespace sonodem::dem {
 namespace {
 
 // JKR in the units of the zero-load contact: with x = a / a0 and
-// s = sqrt(x), the overlap form of PHYSICS.md becomes
+// s = sqrt(x), the overlap form of docs/physics.md becomes
 //   d = delta R* / a0^2 = s^4 - (2/3) s,   P / P_c = 4 (s^6 - s^3),
 // (using pi gamma / E* = a0^3 / (9 R*^2) and 3 pi gamma R* = P_c).
 // d(s) is convex with its minimum at s_f^3 = 1/6 (the break point,

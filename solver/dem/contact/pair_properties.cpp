@@ -1,4 +1,4 @@
-// Pair properties of PHYSICS.md section 4, computed once per pair.
+// Pair properties of docs/physics.md section 4, computed once per pair.
 #include "dem/contact/pair_properties.hpp"
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 // Properties of one contact pair, computed once per pair (not per step):
-// the effective radius, moduli and mass of PHYSICS.md section 4, and the
+// the effective radius, moduli and mass of docs/physics.md section 4, and the
 // derived adhesion scales the normal laws need.
 //
 // Convention for gamma (one, tested): gamma is the surface energy of EACH

@@ -1,10 +1,10 @@
-// The fluid forces on one particle (paper Table III; PHYSICS.md section 4,
+// The fluid forces on one particle (paper Table III; docs/physics.md section 4,
 // "Fluid forces"), as stateless inline kernels, one per effect, so the DEM
 // body-force callable adds exactly the effects the scene switched on
 // (effects.fluid_forces: drag, buoyancy, pressure_gradient, saffman,
 // magnus) and nothing costs anything when off.
 //
-// Notation (PHYSICS.md): u particle velocity, v fluid velocity at the
+// Notation (docs/physics.md): u particle velocity, v fluid velocity at the
 // particle, w particle angular velocity, Omega = curl v the fluid vorticity,
 // R_p particle radius, d = 2 R_p, m particle mass, rho_p particle density,
 // rho_f, mu fluid density and dynamic viscosity, eps void fraction (fluid
@@ -57,7 +57,7 @@ struct FluidSample {
 };
 
 // ---------------------------------------------------------------------------
-// Drag (Di Felice 1994, as in PHYSICS.md / paper Table III):
+// Drag (Di Felice 1994, as in docs/physics.md / paper Table III):
 //
 //   F    = (1/2) rho_f |v-u| (v-u) C_d pi R_p^2 eps^(-beta)
 //   Re   = rho_f eps 2 R_p |v-u| / mu
@@ -145,7 +145,7 @@ inline Eigen::Vector3d gravity_buoyancy_force(double particle_mass_kg, double pa
 // ---------------------------------------------------------------------------
 // Pressure gradient, Maxey-Riley form: (rho_f / rho_p) m Dv/Dt = rho_f V Dv/Dt,
 // with Dv/Dt the fluid's material derivative at the particle (the paper's
-// table writes it with the particle velocity; PHYSICS.md fixes this form).
+// table writes it with the particle velocity; docs/physics.md fixes this form).
 inline Eigen::Vector3d pressure_gradient_force(const FluidSample& fluid, double particle_mass_kg,
                                                double particle_density_kg_m3) {
   return (fluid.density / particle_density_kg_m3) * particle_mass_kg * fluid.material_derivative;
@@ -161,7 +161,7 @@ inline Eigen::Vector3d pressure_gradient_force(const FluidSample& fluid, double 
 // (Saffman's 6.46 a^2 with a = R_p = d/2 is 1.615 d^2; |F| = 1.61 d^2
 // (mu rho_f)^(1/2) |Omega|^(1/2) |v - u| sin(angle)). Zero when Omega = 0
 // (|F| ~ |Omega|^(1/2) -> 0). The paper's Table III could not be read
-// here; PHYSICS.md defers to it, and this is the form it cites (Saffman).
+// here; docs/physics.md defers to it, and this is the form it cites (Saffman).
 inline Eigen::Vector3d saffman_lift_force(const FluidSample& fluid, const Eigen::Vector3d& particle_velocity,
                                           double particle_radius_m) {
   const double omega = fluid.vorticity.norm();
@@ -173,7 +173,7 @@ inline Eigen::Vector3d saffman_lift_force(const FluidSample& fluid, const Eigen:
 }
 
 // ---------------------------------------------------------------------------
-// Magnus (rotation) lift and torque, exactly as PHYSICS.md writes them
+// Magnus (rotation) lift and torque, exactly as docs/physics.md writes them
 // (paper Table III):
 //
 //   F = -(3/4) (rho_f / rho_p) m (w/2 - Omega) x (v - u)
