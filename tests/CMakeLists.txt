@@ -1,8 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Physics against analytic results and independent references.
-file(GLOB PHYSICS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/physics/*.cpp)
+# Physics against analytic results and independent references, and the
+# solver's core (thread pool): everything that needs only the solver.
+file(GLOB PHYSICS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/physics/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
 if(PHYSICS_TEST_SOURCES)
   add_executable(sonodem_physics_tests ${PHYSICS_TEST_SOURCES})
   target_include_directories(sonodem_physics_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

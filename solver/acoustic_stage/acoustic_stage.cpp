@@ -30,10 +30,10 @@ bool in_region(const Region& region, double r, double z) {
 
 struct AcousticStage::Hook final : acoustic::SourceHook {
   BubbleField* field;
-  int threads;
+  ThreadPool* pool;
   void add_source(const acoustic::StepSource& step) override {
     field->advance(step.start_time_s, step.time_step_s, step.pressure_start_pa, step.pressure_end_pa,
-                   step.void_fraction_change, threads);
+                   step.void_fraction_change, *pool);
   }
 };
 
@@ -98,10 +98,10 @@ void AcousticStage::add_trace_points(const std::vector<Eigen::Vector3d>& points_
   for (std::size_t p = 0; p < points_m.size(); ++p) {
     probes_.push_back(make_probe(names.at(p), std::hypot(points_m[p].x(), points_m[p].z()), points_m[p].y()));
   }
-  trace_time_.assign(points_m.size(), {});
-  trace_velocity_.assign(points_m.size(), {});
-  trace_vr_.assign(points_m.size(), {});
-  trace_vz_.assign(points_m.size(), {});
+  traces_.time_s.assign(points_m.size(), {});
+  traces_.wall_velocity_m_s.assign(points_m.size(), {});
+  traces_.velocity_r_m_s.assign(points_m.size(), {});
+  traces_.velocity_z_m_s.assign(points_m.size(), {});
 }
 
 void AcousticStage::declare_outputs(ResultSink& sink) {
@@ -145,6 +145,16 @@ void AcousticStage::declare_outputs(ResultSink& sink) {
 }
 
 void AcousticStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
+  ThreadPool pool(control.threads);
+  run(sink, control, report, pool);
+}
+
+void AcousticStage::run(StageContext& context) {
+  run(context.sink, context.control, context.report, context.pool);
+  context.report.summary["acoustic.reused"] = 0;
+}
+
+void AcousticStage::run(ResultSink& sink, RunControl& control, RunReport& report, ThreadPool& pool) {
   const auto started = Clock::now();
   auto& solver = *solver_;
   const double dt = solver.time_step_s();
@@ -157,7 +167,7 @@ void AcousticStage::run(ResultSink& sink, RunControl& control, RunReport& report
   const double sound_speed = scene_.melt.sound_speed_m_s;
   Hook hook;
   hook.field = bubbles_.get();
-  hook.threads = std::max(1, control.threads);
+  hook.pool = &pool;
 
   // Probe buffers, appended in batches.
   std::vector<std::vector<double>> times(probes_.size()), values;
@@ -239,15 +249,15 @@ void AcousticStage::run(ResultSink& sink, RunControl& control, RunReport& report
       }
       // The DEM's pulse: dR/dt at every acoustic step (the DEM step is far
       // shorter, so it interpolates this rather than the sampled series).
-      for (std::size_t q = 0; q < trace_time_.size(); ++q) {
+      for (std::size_t q = 0; q < traces_.time_s.size(); ++q) {
         const auto& probe = probes_[first_trace_ + q];
-        trace_time_[q].push_back(t);
-        trace_velocity_[q].push_back(probe.bubble_cell >= 0
+        traces_.time_s[q].push_back(t);
+        traces_.wall_velocity_m_s[q].push_back(probe.bubble_cell >= 0
                                          ? bubbles_->wall_velocity()[static_cast<std::size_t>(probe.bubble_cell)]
                                          : 0.0);
         const acoustic::ProbeValue v = solver.probe(probe.r_m, probe.z_m);
-        trace_vr_[q].push_back(v.velocity_r_m_s);
-        trace_vz_[q].push_back(v.velocity_z_m_s);
+        traces_.velocity_r_m_s[q].push_back(v.velocity_r_m_s);
+        traces_.velocity_z_m_s[q].push_back(v.velocity_z_m_s);
       }
       if (step == steps) break;
       solver.step(bubbles_ ? &hook : nullptr);
@@ -313,15 +323,15 @@ void AcousticStage::run(ResultSink& sink, RunControl& control, RunReport& report
           bubbles_->first_out_of_validity_time_s()));
     }
   }
-  for (std::size_t q = 0; q < trace_series_.size() && q < trace_time_.size(); ++q) {
-    if (!trace_time_[q].empty()) sink.append(trace_series_[q], trace_time_[q], trace_velocity_[q]);
+  for (std::size_t q = 0; q < trace_series_.size() && q < traces_.time_s.size(); ++q) {
+    if (!traces_.time_s[q].empty()) sink.append(trace_series_[q], traces_.time_s[q], traces_.wall_velocity_m_s[q]);
   }
-  if (table_point_ && !trace_time_.empty()) {
+  if (table_point_ && !traces_.time_s.empty()) {
     // Wiggles below 1% of the trace's range are not valleys or peaks.
-    const auto& v = trace_velocity_[*table_point_];
+    const auto& v = traces_.wall_velocity_m_s[*table_point_];
     const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
     const double min_swing = v.empty() ? 0.0 : 0.01 * (*hi - *lo);
-    const auto table = analysis::valley_peak_table(trace_time_[*table_point_], v, std::max(min_swing, 1e-12));
+    const auto table = analysis::valley_peak_table(traces_.time_s[*table_point_], v, std::max(min_swing, 1e-12));
     std::vector<double> valley_t, valley_v, peak_t, peak_v, swing;
     for (const auto& row : table) {
       valley_t.push_back(row.valley_time_s);

@@ -17,12 +17,14 @@
 #include "bubble/bubble_field.hpp"
 #include "core/result_sink.hpp"
 #include "core/run_control.hpp"
+#include "core/stage.hpp"
+#include "coupling/cluster_traces.hpp"
 #include "plan/effect_plan.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem {
 
-class AcousticStage {
+class AcousticStage final : public Stage, public ClusterTraceSource {
  public:
   AcousticStage(const Scene& scene, const EffectPlan& plan);
   // Plans the scene's effects itself (tests, the accuracy study).
@@ -36,16 +38,22 @@ class AcousticStage {
   // Call before declare_outputs.
   void add_trace_points(const std::vector<Eigen::Vector3d>& points_m, const std::vector<std::string>& names);
   // After run(): per point, the time and dR/dt of every acoustic step.
-  const std::vector<std::vector<double>>& trace_time_s() const { return trace_time_; }
-  const std::vector<std::vector<double>>& trace_wall_velocity_m_s() const { return trace_velocity_; }
+  const std::vector<std::vector<double>>& trace_time_s() const { return traces_.time_s; }
+  const std::vector<std::vector<double>>& trace_wall_velocity_m_s() const { return traces_.wall_velocity_m_s; }
   // The acoustic velocity there, every acoustic step (v_r, v_z).
-  const std::vector<std::vector<double>>& trace_velocity_r_m_s() const { return trace_vr_; }
-  const std::vector<std::vector<double>>& trace_velocity_z_m_s() const { return trace_vz_; }
+  const std::vector<std::vector<double>>& trace_velocity_r_m_s() const { return traces_.velocity_r_m_s; }
+  const std::vector<std::vector<double>>& trace_velocity_z_m_s() const { return traces_.velocity_z_m_s; }
+  const ClusterTraces& cluster_traces() const override { return traces_; }
   // Tabulate the dR/dt valleys and peaks of trace point `index` (the
   // paper's Table VI): series dr_dt_valley, dr_dt_peak, dr_dt_swing of its
   // group. Call after add_trace_points, before declare_outputs.
   void tabulate_peaks_of(std::size_t index) { table_point_ = index; }
-  void declare_outputs(ResultSink& sink);
+  std::string_view name() const override { return "acoustic"; }
+  void declare_outputs(ResultSink& sink) override;
+  // As a stage of a run: on the run's pool, and the summary says
+  // acoustic.reused = 0 (a replay of a stored stage says 1).
+  void run(StageContext& context) override;
+  // Alone, on a pool of its own (control.threads).
   void run(ResultSink& sink, RunControl& control, RunReport& report);
 
   const acoustic::AcousticSolver& solver() const { return *solver_; }
@@ -59,6 +67,7 @@ class AcousticStage {
     std::vector<SeriesId> series;
   };
   struct Hook;
+  void run(ResultSink& sink, RunControl& control, RunReport& report, ThreadPool& pool);
   // A sampled point of the melt; throws std::invalid_argument (naming it)
   // outside the melt.
   ProbeOutput make_probe(std::string name, double r_m, double z_m) const;
@@ -70,7 +79,7 @@ class AcousticStage {
   std::vector<ProbeOutput> probes_;
   // Trace points: probes whose bubble series also feed the DEM.
   std::size_t first_trace_ = 0;
-  std::vector<std::vector<double>> trace_time_, trace_velocity_, trace_vr_, trace_vz_;
+  ClusterTraces traces_;
   std::optional<std::size_t> table_point_;
   SeriesId table_valley_ = 0, table_peak_ = 0, table_swing_ = 0;
   // Per trace point: dR/dt at every acoustic step, the pulse its cluster's

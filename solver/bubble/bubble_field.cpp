@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <barrier>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -12,11 +11,11 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <thread>
 #include <utility>
 
 #include "bubble/rk_merson.hpp"
 #include "core/solver_error.hpp"
+#include "core/thread_pool.hpp"
 
 namespace sonodem {
 namespace {
@@ -156,6 +155,17 @@ double BubbleField::bubble_pressure(std::size_t cell) const {
 
 void BubbleField::advance(double t_s, double dt_s, std::span<const double> p_start,
                           std::span<const double> p_end, std::span<double> dphi, int threads) {
+  advance_checked(t_s, dt_s, p_start, p_end, dphi, threads, nullptr);
+}
+
+void BubbleField::advance(double t_s, double dt_s, std::span<const double> p_start,
+                          std::span<const double> p_end, std::span<double> dphi, ThreadPool& pool) {
+  advance_checked(t_s, dt_s, p_start, p_end, dphi, pool.size(), &pool);
+}
+
+void BubbleField::advance_checked(double t_s, double dt_s, std::span<const double> p_start,
+                                  std::span<const double> p_end, std::span<double> dphi, int threads,
+                                  ThreadPool* pool) {
   const std::size_t n = size();
   if (p_start.size() != n || p_end.size() != n || dphi.size() != n) {
     throw std::invalid_argument(fmt::format(
@@ -173,10 +183,10 @@ void BubbleField::advance(double t_s, double dt_s, std::span<const double> p_sta
   // per model.
   switch (settings_.model) {
     case BubbleModel::kRayleighPlesset:
-      advance_model<BubbleModel::kRayleighPlesset>(t_s, dt_s, p_start, p_end, dphi, threads);
+      advance_model<BubbleModel::kRayleighPlesset>(t_s, dt_s, p_start, p_end, dphi, threads, pool);
       break;
     case BubbleModel::kKellerMiksis:
-      advance_model<BubbleModel::kKellerMiksis>(t_s, dt_s, p_start, p_end, dphi, threads);
+      advance_model<BubbleModel::kKellerMiksis>(t_s, dt_s, p_start, p_end, dphi, threads, pool);
       break;
   }
 }
@@ -184,7 +194,7 @@ void BubbleField::advance(double t_s, double dt_s, std::span<const double> p_sta
 template <BubbleModel Model>
 void BubbleField::advance_model(double t_s, double dt_s, std::span<const double> p_start,
                                 std::span<const double> p_end, std::span<double> dphi,
-                                int threads) {
+                                int threads, ThreadPool* pool) {
   const BubbleParameters& bubble = settings_.bubble;
   const double r0 = bubble.equilibrium_radius;
   const double c_sound = bubble.sound_speed;
@@ -325,32 +335,22 @@ void BubbleField::advance_model(double t_s, double dt_s, std::span<const double>
   auto decide = [&]() noexcept {
     commit = lowest_failure.load(std::memory_order_relaxed) == kNoFailure;
   };
-  std::barrier sync(static_cast<std::ptrdiff_t>(thread_count), decide);
-  auto worker = [&](std::size_t i) {
-    integrate_block(i, thread_count, results[i]);
-    sync.arrive_and_wait();
-    if (commit) commit_block(i, thread_count);
+  // Two phases: every block integrates, then (all cells having succeeded)
+  // every block commits; the decision between them sees all blocks.
+  auto run_phases = [&](ThreadPool& workers) {
+    workers.parallel_for(thread_count, [&](std::size_t i) { integrate_block(i, thread_count, results[i]); });
+    decide();
+    if (commit) workers.parallel_for(thread_count, [&](std::size_t i) { commit_block(i, thread_count); });
   };
-
   if (thread_count == 1) {
-    worker(0);
+    integrate_block(0, 1, results[0]);
+    decide();
+    if (commit) commit_block(0, 1);
+  } else if (pool != nullptr) {
+    run_phases(*pool);
   } else {
-    std::vector<std::thread> pool;
-    pool.reserve(thread_count - 1);
-    try {
-      for (std::size_t i = 1; i < thread_count; ++i) pool.emplace_back(worker, i);
-    } catch (...) {
-      // Could not start a thread: the barrier would wait forever for it.
-      // Let the started ones finish their part (they wait at the barrier
-      // for thread_count arrivals, so arrive for the missing ones).
-      lower_to(lowest_failure, 0);
-      for (std::size_t i = pool.size() + 1; i < thread_count; ++i) sync.arrive_and_drop();
-      sync.arrive_and_wait();
-      for (std::thread& t : pool) t.join();
-      throw;
-    }
-    worker(0);
-    for (std::thread& t : pool) t.join();
+    ThreadPool local(static_cast<int>(thread_count));
+    run_phases(local);
   }
 
   if (!commit) {

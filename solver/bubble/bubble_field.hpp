@@ -1,5 +1,5 @@
 // The bubble field: one representative bubble per acoustic cell
-// (PHYSICS.md section 3), the bubbly-liquid half of the wave-bubble coupling.
+// (docs/physics.md section 3), the bubbly-liquid half of the wave-bubble coupling.
 //
 // Each cell c holds a bubble population of number density n0[c] (0 = no
 // bubbles) and equilibrium radius R0 (the scene's, one for all cells). Its
@@ -8,7 +8,7 @@
 // advance() integrates every bubble cell over one acoustic step [t, t + dt]
 // with the wall equation of the chosen model (bubble_models.hpp), driven by
 // the cell's acoustic pressure interpolated linearly in time between its
-// values at the start and at the end of the step (PHYSICS.md's "two time
+// values at the start and at the end of the step (docs/physics.md's "two time
 // scales": many bubble sub-steps inside one acoustic step), and returns the
 // change of phi over the step, which the wave solver turns into its source.
 //
@@ -54,6 +54,7 @@
 
 #include "bubble/bubble_models.hpp"
 #include "bubble/bubble_parameters.hpp"
+#include "core/thread_pool.hpp"
 
 namespace sonodem {
 
@@ -98,6 +99,10 @@ class BubbleField {
   // is used. Throws SolverError as described above.
   void advance(double t_s, double dt_s, std::span<const double> p_start,
                std::span<const double> p_end, std::span<double> dphi, int threads);
+  // The same on a run's pool (its size is the thread count): no thread is
+  // started per call. The int form starts its threads for the one call.
+  void advance(double t_s, double dt_s, std::span<const double> p_start,
+               std::span<const double> p_end, std::span<double> dphi, ThreadPool& pool);
 
   std::span<const double> radius() const;          // R [m] per cell (R0 where n0 = 0)
   std::span<const double> wall_velocity() const;   // dR/dt [m/s] per cell
@@ -118,7 +123,9 @@ class BubbleField {
  private:
   template <BubbleModel Model>
   void advance_model(double t_s, double dt_s, std::span<const double> p_start,
-                     std::span<const double> p_end, std::span<double> dphi, int threads);
+                     std::span<const double> p_end, std::span<double> dphi, int threads, ThreadPool* pool);
+  void advance_checked(double t_s, double dt_s, std::span<const double> p_start,
+                       std::span<const double> p_end, std::span<double> dphi, int threads, ThreadPool* pool);
 
   // One cell's per-cell quantities, double-buffered: advance() writes the
   // "next" set and swaps it in only when every cell succeeded.

@@ -22,11 +22,12 @@
 #include "core/result_sink.hpp"
 #include "plan/effect_plan.hpp"
 #include "core/run_control.hpp"
+#include "core/stage.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem {
 
-class SingleBubbleStage {
+class SingleBubbleStage final : public Stage {
  public:
   // The scene has its defaults resolved and is valid; a bubble model of
   // "off" or an unresolved default (NaN) throws std::invalid_argument.
@@ -35,7 +36,9 @@ class SingleBubbleStage {
   explicit SingleBubbleStage(const Scene& scene);
 
   // Declares the series; call before sink.begin().
-  void declare_outputs(ResultSink& sink);
+  std::string_view name() const override { return "bubble"; }
+  void declare_outputs(ResultSink& sink) override;
+  void run(StageContext& context) override { run(context.sink, context.control, context.report); }
 
   // Runs the stage; call after sink.begin(). A stop request returns with
   // report.cancelled = true and the samples so far appended. A numerical

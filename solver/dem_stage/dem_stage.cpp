@@ -7,7 +7,6 @@
 #include <cmath>
 #include <exception>
 #include <numeric>
-#include <thread>
 
 #include "analysis/aggregate_metrics.hpp"
 #include "dem/cluster_builder.hpp"
@@ -201,6 +200,22 @@ void DemStage::build_systems(const std::vector<double>& pulse_speed_m_s) {
   }
 }
 
+void DemStage::follow_traces(const ClusterTraces& traces) {
+  set_pulse_traces(traces.time_s, traces.wall_velocity_m_s);
+  if (!fluid_forces_.has(FluidForce::kAcousticFlow)) return;
+  // The cluster frame's x is the radial direction of a centre at x > 0
+  // (and v_r vanishes on the axis); its y is the crucible's z.
+  std::vector<AcousticFlowTrace> flows;
+  const auto centres = cluster_centres();
+  for (std::size_t c = 0; c < centres.size(); ++c) {
+    std::vector<double> vx = traces.velocity_r_m_s.at(c);
+    if (centres[c].x() < 0)
+      for (double& v : vx) v = -v;
+    flows.emplace_back(traces.time_s[c], std::move(vx), traces.velocity_z_m_s.at(c));
+  }
+  set_acoustic_flow_traces(std::move(flows));
+}
+
 std::vector<Eigen::Vector3d> DemStage::cluster_centres() const {
   std::vector<Eigen::Vector3d> out;
   for (const auto& c : clusters_) out.push_back(c.centre_m);
@@ -223,6 +238,16 @@ void DemStage::declare_outputs(ResultSink& sink) {
 }
 
 void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
+  ThreadPool pool(control.threads);
+  run(sink, control, report, pool);
+}
+
+void DemStage::run(StageContext& context) {
+  run(context.sink, context.control, context.report, context.pool);
+}
+
+void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report, ThreadPool& pool) {
+  if (trace_source_ != nullptr) follow_traces(trace_source_->cluster_traces());
   const auto started = Clock::now();
   const std::size_t count = systems_.size();
   std::vector<std::atomic<double>> sim_time(count);
@@ -244,9 +269,8 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
   std::mutex sink_mutex, error_mutex;
   std::exception_ptr error;
 
-  const int threads = std::max(1, std::min<int>(control.threads, static_cast<int>(count)));
-  std::atomic<int> workers_done{0};
-  auto worker = [&] {
+  const int threads = std::max(1, std::min<int>(pool.size(), static_cast<int>(count)));
+  auto worker = [&](std::size_t) {
     while (!abort.load()) {
       const std::size_t slot = next.fetch_add(1);
       if (slot >= count) break;
@@ -259,10 +283,7 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
         abort.store(true);
       }
     }
-    workers_done.fetch_add(1);
   };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
 
   // This thread reports progress while the workers run the systems.
   const double end = scene_.end_time_s;
@@ -282,14 +303,12 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report) {
     control.on_progress(s);
   };
   auto last_report = Clock::now();
-  while (workers_done.load() < threads) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  pool.parallel_for(static_cast<std::size_t>(threads), worker, std::chrono::milliseconds(20), [&] {
     if (Clock::now() - last_report > std::chrono::duration<double>(control.progress_interval_s)) {
       last_report = Clock::now();
       report_progress(false);
     }
-  }
-  for (auto& t : pool) t.join();
+  });
   if (error) std::rethrow_exception(error);
 
   std::int64_t total_steps = 0;

@@ -22,12 +22,14 @@
 #include "dem/particle_arrays.hpp"
 #include "core/result_sink.hpp"
 #include "core/run_control.hpp"
+#include "core/stage.hpp"
+#include "coupling/cluster_traces.hpp"
 #include "plan/effect_plan.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem::dem {
 
-class DemStage {
+class DemStage final : public Stage {
  public:
   DemStage(const Scene& scene, const EffectPlan& plan);
   // Plans the scene's effects itself (tests, the accuracy study).
@@ -41,7 +43,15 @@ class DemStage {
   void set_acoustic_flow_traces(std::vector<AcousticFlowTrace> traces) { acoustic_flow_ = std::move(traces); }
   // Initial cluster centres, absolute (x, y, z) [m], in cluster order.
   std::vector<Eigen::Vector3d> cluster_centres() const;
-  void declare_outputs(ResultSink& sink);
+  // The coupled scene: at the start of its run the stage takes each
+  // cluster's pulse (and, with acoustic_flow, the sound's velocity) from
+  // the source, which must outlive the stage and have run first.
+  void follow(const ClusterTraceSource& source) { trace_source_ = &source; }
+
+  std::string_view name() const override { return "dem"; }
+  void declare_outputs(ResultSink& sink) override;
+  void run(StageContext& context) override;
+  // The same on a pool of its own (control.threads), for a stage run alone.
   void run(ResultSink& sink, RunControl& control, RunReport& report);
 
   // What the stage built (for tests and the run report).
@@ -78,6 +88,8 @@ class DemStage {
   // Groups the clusters into systems that can touch, given how fast each
   // cluster's pulse can push its particles (one mean speed per cluster).
   void build_systems(const std::vector<double>& pulse_speed_m_s);
+  void follow_traces(const ClusterTraces& traces);
+  void run(ResultSink& sink, RunControl& control, RunReport& report, ThreadPool& pool);
   // How one cluster ended, for the run's summary (comparable across the
   // children of a sweep): its D_agg and sub-cluster count at the last
   // analysis, and when it first had more sub-clusters than at t = 0.
@@ -96,6 +108,7 @@ class DemStage {
   Scene scene_;
   std::vector<PulseSignal> traces_;  // per cluster, or empty
   std::vector<AcousticFlowTrace> acoustic_flow_;  // per cluster, or empty
+  const ClusterTraceSource* trace_source_ = nullptr;
   const NormalLawEntry* normal_law_ = nullptr;  // from the plan: "auto" resolved
   TangentialLaw tangential_law_ = TangentialLaw::kThorntonYin;
   FluidForceSet fluid_forces_;

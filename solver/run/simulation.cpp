@@ -2,16 +2,18 @@
 
 #include <fmt/format.h>
 
-#include <algorithm>
-#include <chrono>
-#include <optional>
+#include <memory>
+#include <numeric>
 #include <stdexcept>
+#include <vector>
 
-#include "bubble_stage/single_bubble_stage.hpp"
 #include "acoustic_stage/acoustic_stage.hpp"
-#include "acoustic_stage/acoustic_stage_recorder.hpp"
-#include "dem_stage/dem_stage.hpp"
+#include "acoustic_stage/acoustic_stage_reuse.hpp"
+#include "bubble_stage/single_bubble_stage.hpp"
 #include "core/solver_error.hpp"
+#include "core/stage.hpp"
+#include "core/thread_pool.hpp"
+#include "dem_stage/dem_stage.hpp"
 #include "plan/cost_estimate.hpp"
 #include "plan/effect_plan.hpp"
 #include "plan/validation.hpp"
@@ -19,27 +21,67 @@
 namespace sonodem {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-// A key reserved in the acoustic cache (load() said "not there"): released
-// unless the stage's record was stored, on every way out of the run.
-class CacheReservation {
- public:
-  CacheReservation(AcousticStageCache* cache, std::string key) : cache_(cache), key_(std::move(key)) {}
-  ~CacheReservation() {
-    if (cache_ != nullptr) cache_->release(key_);
-  }
-  CacheReservation(const CacheReservation&) = delete;
-  CacheReservation& operator=(const CacheReservation&) = delete;
-  void store(const AcousticStageRecord& record) {
-    cache_->store(key_, record);
-    cache_ = nullptr;
-  }
-
- private:
-  AcousticStageCache* cache_;
-  std::string key_;
+// A stage of this run and its share of the run's work, for progress.
+struct PlannedStage {
+  std::unique_ptr<Stage> stage;
+  double estimated_wall_s = 0;
 };
+
+// The stages the plan names, in the order they run, each weighted by the
+// cost model's estimate of its wall time (the same coefficients that
+// SubmitJob's cost estimate reports). A stage the plan does not name is
+// never constructed, declares nothing and allocates nothing.
+std::vector<PlannedStage> build_stages(const Scene& scene, const EffectPlan& plan, int threads,
+                                       const AcousticReuse& reuse) {
+  const CostEstimate cost = estimate_cost(scene, threads);
+  std::vector<PlannedStage> stages;
+  if (plan.single_bubble) {
+    stages.push_back({std::make_unique<SingleBubbleStage>(scene, plan), cost.single_bubble_wall_s});
+  }
+  // The DEM is built before the acoustic stage (which traces the clusters'
+  // centres) but runs after it.
+  std::unique_ptr<dem::DemStage> particles;
+  if (plan.dem) particles = std::make_unique<dem::DemStage>(scene, plan);
+  if (plan.acoustic_stage) {
+    // The acoustic stage, or its stored record from an earlier job with the
+    // same acoustic inputs (then the stage is never built).
+    std::optional<AcousticStageRecord> stored;
+    const bool reusable = reuse.cache != nullptr && !reuse.key.empty();
+    if (reusable) stored = reuse.cache->load(reuse.key);
+    const ClusterTraceSource* traces = nullptr;
+    if (stored) {
+      auto replay = std::make_unique<AcousticReplayStage>(std::move(*stored));
+      if (plan.coupled && replay->traced_points() != particles->clusters().size())
+        throw std::logic_error("acoustic cache: the stored record traces another set of clusters (key collision?)");
+      traces = replay.get();
+      stages.push_back({std::move(replay), 0.0});  // a replay is a copy, not a computation
+    } else {
+      auto acoustic = std::make_unique<AcousticStage>(scene, plan);
+      if (plan.coupled) {
+        // The coupled scene (one way): the sound drives the bubbles, and
+        // the dR/dt of the cell under each cluster's centre is that
+        // cluster's pulse.
+        std::vector<std::string> names;
+        for (const auto& c : particles->clusters()) names.push_back(c.name);
+        acoustic->add_trace_points(particles->cluster_centres(), names);
+        const int table = std::min<int>(scene.outputs.peak_valley_cluster, static_cast<int>(names.size()));
+        acoustic->tabulate_peaks_of(static_cast<std::size_t>(std::max(table, 1) - 1));
+      }
+      const double wall = cost.acoustic_wall_s + cost.bubble_wall_s;
+      if (reusable) {
+        auto recording = std::make_unique<RecordingAcousticStage>(std::move(acoustic), *reuse.cache, reuse.key);
+        traces = recording.get();
+        stages.push_back({std::move(recording), wall});
+      } else {
+        traces = acoustic.get();
+        stages.push_back({std::move(acoustic), wall});
+      }
+    }
+    if (plan.coupled) particles->follow(*traces);
+  }
+  if (particles) stages.push_back({std::move(particles), cost.dem_wall_s});
+  return stages;
+}
 
 void merge_stage_report(const RunReport& stage, RunReport& into) {
   into.warnings.insert(into.warnings.end(), stage.warnings.begin(), stage.warnings.end());
@@ -66,139 +108,41 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
   report.effects = plan.effects;
   sink.set_effects(report.effects);
 
-  // Build only the stages the effects ask for: a stage that is off is never
-  // constructed, declares no output and allocates nothing.
-  std::optional<SingleBubbleStage> bubble;
-  if (plan.single_bubble) {
-    bubble.emplace(scene, plan);
-    bubble->declare_outputs(sink);
-  }
-  // The acoustic stage, or its stored record from an earlier job with the
-  // same acoustic inputs (then the stage is never built).
-  const bool acoustic = plan.acoustic_stage;
-  std::optional<AcousticStageRecord> reused;
-  std::optional<CacheReservation> reservation;
-  if (acoustic && reuse.cache != nullptr && !reuse.key.empty()) {
-    reused = reuse.cache->load(reuse.key);
-    if (!reused) reservation.emplace(reuse.cache, reuse.key);
-  }
-  std::optional<AcousticStage> cavitation;
-  if (acoustic && !reused) cavitation.emplace(scene, plan);
-  std::optional<dem::DemStage> particles;
-  if (plan.dem) {
-    particles.emplace(scene, plan);
-    particles->declare_outputs(sink);
-  }
-  // The coupled scene (one way): the sound drives the bubbles, and the
-  // dR/dt of the cell under each cluster's centre is that cluster's pulse.
-  const bool coupled = plan.coupled;
-  if (coupled && cavitation) {
-    std::vector<std::string> names;
-    for (const auto& c : particles->clusters()) names.push_back(c.name);
-    cavitation->add_trace_points(particles->cluster_centres(), names);
-    const int table = std::min<int>(scene.outputs.peak_valley_cluster, static_cast<int>(names.size()));
-    cavitation->tabulate_peaks_of(static_cast<std::size_t>(std::max(table, 1) - 1));
-  }
-  std::optional<AcousticStageRecorder> recorder;
-  if (cavitation && reservation) recorder.emplace(sink);
-  ResultSink& acoustic_sink = recorder ? static_cast<ResultSink&>(*recorder) : sink;
-  if (cavitation) cavitation->declare_outputs(acoustic_sink);
-  std::optional<AcousticStageReplay> replay;
-  if (reused) {
-    if (coupled && reused->trace_time_s.size() != particles->clusters().size())
-      throw std::logic_error("acoustic cache: the stored record traces another set of clusters (key collision?)");
-    replay.emplace(*reused);
-    replay->declare(sink);
-  }
+  std::vector<PlannedStage> stages = build_stages(scene, plan, control.threads, reuse);
+  for (auto& s : stages) s.stage->declare_outputs(sink);
 
-  // Progress over the whole run: each stage reports its own fraction, which
-  // is mapped into its share of the run, estimated from its work (cells x
-  // steps, particles x steps) and what a unit of each costs here (a wave
-  // cell update ~3 ns, a bubble cell step ~250 ns, a particle step ~300 ns).
-  double acoustic_work = 0, dem_work = 0;
-  if (cavitation) {
-    const double cells = static_cast<double>(cavitation->solver().fluid_cells().size());
-    const double steps = scene.end_time_s / cavitation->solver().time_step_s();
-    acoustic_work = cells * steps * (cavitation->has_bubbles() ? 253e-9 : 3e-9);
-  }
-  if (particles) {
-    double count = 0;
-    for (const auto& c : particles->clusters()) count += static_cast<double>(c.members.size());
-    dem_work = count * scene.end_time_s / particles->time_step_s() * 300e-9;
-  }
+  // Progress over the whole run: each stage reports its own fraction,
+  // mapped into its share of the estimated wall time.
+  double total = 0;
+  for (const auto& s : stages) total += s.estimated_wall_s;
   const auto report_progress = control.on_progress;
-  auto stage_share = [&](double offset, double share) {
-    if (!report_progress) return;
-    control.on_progress = [report_progress, offset, share](const ProgressSample& sample) {
-      ProgressSample whole = sample;
-      whole.fraction = offset + share * sample.fraction;
-      report_progress(whole);
-    };
-  };
-  const double total_work = acoustic_work + dem_work;
-  const double acoustic_share = total_work > 0 ? acoustic_work / total_work : 1.0;
+  ThreadPool pool(control.threads);
 
   sink.begin();
+  double done = 0;
   try {
-    if (bubble) bubble->run(sink, control, report);
-    if (cavitation && !report.cancelled) {
-      stage_share(0.0, particles ? acoustic_share : 1.0);
-      RunReport stage_report;
-      cavitation->run(acoustic_sink, control, stage_report);
-      stage_report.summary["acoustic.reused"] = 0;
-      merge_stage_report(stage_report, report);
-      stage_share(acoustic_share, 1.0 - acoustic_share);
-      if (recorder && !stage_report.cancelled) {
-        AcousticStageRecord& record = recorder->record();
-        record.trace_time_s = cavitation->trace_time_s();
-        record.trace_wall_velocity_m_s = cavitation->trace_wall_velocity_m_s();
-        record.trace_velocity_r_m_s = cavitation->trace_velocity_r_m_s();
-        record.trace_velocity_z_m_s = cavitation->trace_velocity_z_m_s();
-        record.warnings = stage_report.warnings;
-        record.summary = stage_report.summary;
-        record.sim_time_reached_s = stage_report.sim_time_reached_s;
-        record.wall_time_s = stage_report.stage_wall_time_s["acoustic"];
-        reservation->store(record);
+    for (auto& s : stages) {
+      if (report.cancelled) break;
+      const double share = total > 0 ? s.estimated_wall_s / total : 1.0 / static_cast<double>(stages.size());
+      if (report_progress) {
+        const double offset = done;
+        control.on_progress = [report_progress, offset, share](const ProgressSample& sample) {
+          ProgressSample whole = sample;
+          whole.fraction = offset + share * sample.fraction;
+          report_progress(whole);
+        };
       }
-    }
-    if (replay && !report.cancelled) {
-      const auto started = Clock::now();
-      replay->append(sink);
+      done += share;
       RunReport stage_report;
-      stage_report.warnings = reused->warnings;
-      stage_report.summary = reused->summary;
-      stage_report.summary["acoustic.reused"] = 1;
-      stage_report.summary["acoustic.reused_wall_time_s"] = reused->wall_time_s;
-      stage_report.sim_time_reached_s = reused->sim_time_reached_s;
-      stage_report.stage_wall_time_s["acoustic"] = std::chrono::duration<double>(Clock::now() - started).count();
+      StageContext context{sink, control, stage_report, pool};
+      try {
+        s.stage->run(context);
+      } catch (const SolverError&) {
+        merge_stage_report(stage_report, report);  // what the stage reported up to the failure
+        throw;
+      }
       merge_stage_report(stage_report, report);
     }
-    // The traces the DEM follows: this run's, or the stored ones.
-    static const std::vector<std::vector<double>> kNoTraces;
-    const auto& trace_time = cavitation ? cavitation->trace_time_s() : reused ? reused->trace_time_s : kNoTraces;
-    const auto& trace_wall_velocity = cavitation ? cavitation->trace_wall_velocity_m_s()
-                                      : reused   ? reused->trace_wall_velocity_m_s
-                                                 : kNoTraces;
-    const auto& trace_vr =
-        cavitation ? cavitation->trace_velocity_r_m_s() : reused ? reused->trace_velocity_r_m_s : kNoTraces;
-    const auto& trace_vz =
-        cavitation ? cavitation->trace_velocity_z_m_s() : reused ? reused->trace_velocity_z_m_s : kNoTraces;
-    if (coupled && !report.cancelled) {
-      particles->set_pulse_traces(trace_time, trace_wall_velocity);
-      if (plan.fluid_forces.has(dem::FluidForce::kAcousticFlow)) {
-        // The cluster frame's x is the radial direction of a centre at
-        // x > 0 (and v_r vanishes on the axis); its y is the crucible's z.
-        std::vector<dem::AcousticFlowTrace> flows;
-        const auto centres = particles->cluster_centres();
-        for (std::size_t c = 0; c < centres.size(); ++c) {
-          std::vector<double> vx = trace_vr[c];
-          if (centres[c].x() < 0) for (double& v : vx) v = -v;
-          flows.emplace_back(trace_time[c], std::move(vx), trace_vz[c]);
-        }
-        particles->set_acoustic_flow_traces(std::move(flows));
-      }
-    }
-    if (particles && !report.cancelled) particles->run(sink, control, report);
   } catch (const SolverError& e) {
     control.on_progress = report_progress;
     report.sim_time_reached_s = e.sim_time_s();
