@@ -12,14 +12,12 @@
 #include "io/acoustic_cache.hpp"
 #include "io/example_scenes.hpp"
 #include "io/job_trace.hpp"
-#include "io/hdf5_result_writer.hpp"
+#include "io/job_execution.hpp"
 #include "io/scene_codec.hpp"
 #include "io/sweep.hpp"
 #include "job_format.hpp"
 #include "progress_bar.hpp"
 #include "sweep_cli.hpp"
-#include "run/simulation.hpp"
-#include "run/solver_error.hpp"
 #include "io/cost_estimate_codec.hpp"
 #include "scene/cost_estimate.hpp"
 #include "scene/expected_error.hpp"
@@ -139,6 +137,16 @@ int cmd_run(const GlobalOptions& g, const std::string& file, const std::string& 
   }
   const io::PreparedScene prepared = prepare_or_throw(scene, file);
 
+  // Opened here rather than in execute_job because the server shares one
+  // directory object between its workers; one that cannot be created fails
+  // the run like any other failure to start it.
+  std::optional<io::AcousticCacheDirectory> cache;
+  try {
+    if (!acoustic_cache_dir.empty()) cache.emplace(acoustic_cache_dir);
+  } catch (const std::exception& e) {
+    throw CliError(kExitServerError, fmt::format("run failed: {}", e.what()));
+  }
+
   install_interrupt_handler();
   RunControl control;
   control.threads = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -153,38 +161,29 @@ int cmd_run(const GlobalOptions& g, const std::string& file, const std::string& 
     bar.update(s.fraction, progress_label(p));
   };
 
-  RunReport report;
-  std::string error;
-  double error_time = 0;
-  try {
-    io::Hdf5ResultWriter writer(out_path, io::scene_to_json(prepared.validated, true));
-    std::optional<io::AcousticCacheDirectory> cache;
-    AcousticReuse reuse;
-    if (!acoustic_cache_dir.empty()) {
-      cache.emplace(acoustic_cache_dir);
-      reuse = {&*cache, io::acoustic_stage_key(prepared.validated)};
-    }
-    report = run_simulation(prepared.resolved, writer, control, reuse);
-  } catch (const SolverError& e) {
-    error = e.what();
-    error_time = e.sim_time_s();
-  } catch (const std::exception& e) {
-    bar.done();
-    throw CliError(kExitServerError, fmt::format("run failed: {}", e.what()));
-  }
+  const io::JobOutcome outcome = io::execute_job(prepared, out_path, control, cache ? &*cache : nullptr);
   bar.done();
+  if (outcome.ending == io::JobOutcome::Ending::kError) {
+    throw CliError(kExitServerError, fmt::format("run failed: {}", outcome.error));
+  }
+  const bool failed = outcome.ending == io::JobOutcome::Ending::kSolverFailed;
+  const std::string& error = outcome.error;
+  const double error_time = outcome.error_sim_time_s;
+  // The CLI has always shown a failed run's error alone, without the partial
+  // report the server keeps on the job.
+  const RunReport report = failed ? RunReport{} : outcome.report;
 
-  const char* status = !error.empty() ? "failed" : report.cancelled ? "cancelled" : "succeeded";
+  const char* status = failed ? "failed" : report.cancelled ? "cancelled" : "succeeded";
   if (g.json) {
     v1::Job job;  // the same shape `status -o json` prints
     job.set_name(prepared.resolved.name);
-    job.set_state(!error.empty() ? v1::FAILED : report.cancelled ? v1::CANCELLED : v1::SUCCEEDED);
+    job.set_state(failed ? v1::FAILED : report.cancelled ? v1::CANCELLED : v1::SUCCEEDED);
     job.set_result_file(out_path);
     for (const auto& e : report.effects) job.add_effects(e);
     for (const auto& w : report.warnings) job.add_warnings(w);
     for (const auto& [k, v] : report.summary) (*job.mutable_summary())[k] = v;
     for (const auto& [k, v] : report.stage_wall_time_s) (*job.mutable_stage_wall_time_s())[k] = v;
-    if (!error.empty()) {
+    if (failed) {
       job.mutable_error()->set_code(10);
       job.mutable_error()->set_message(error);
       job.mutable_error()->set_sim_time_s(error_time);
@@ -193,12 +192,12 @@ int cmd_run(const GlobalOptions& g, const std::string& file, const std::string& 
   } else {
     fmt::print(stderr, "run {}: results in {}\n", status, out_path);
     for (const auto& w : report.warnings) fmt::print(stderr, "warning: {}\n", w);
-    if (!error.empty()) fmt::print(stderr, "error at t = {:.6g} s: {}\n", error_time, error);
+    if (failed) fmt::print(stderr, "error at t = {:.6g} s: {}\n", error_time, error);
     for (const auto& [k, v] : report.summary) fmt::print("{:<34} {:.6g}\n", k, v);
     for (const auto& [k, v] : report.stage_wall_time_s) fmt::print("wall time {:<24} {:.3f} s\n", k, v);
   }
   if (interrupted()) return kExitInterrupted;
-  return error.empty() && !report.cancelled ? kExitOk : kExitJobFailed;
+  return !failed && !report.cancelled ? kExitOk : kExitJobFailed;
 }
 
 }  // namespace sonodem::cli

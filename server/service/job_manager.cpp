@@ -7,12 +7,10 @@
 #include <charconv>
 
 #include "io/cost_estimate_codec.hpp"
-#include "io/hdf5_result_writer.hpp"
+#include "io/job_execution.hpp"
 #include "io/job_trace.hpp"
 #include "io/scene_codec.hpp"
 #include "io/sweep.hpp"
-#include "run/simulation.hpp"
-#include "run/solver_error.hpp"
 #include "scene/cost_estimate.hpp"
 #include "scene/expected_error.hpp"
 
@@ -490,36 +488,47 @@ void JobManager::run_job(const store::JobRecord& record) {
   changed_.notify_all();
   control->on_progress = [this, id](const ProgressSample& s) { on_progress(id, s); };
 
+  // The stored scene was validated at submit; only a changed validator
+  // makes it fail here.
+  const io::JobOutcome outcome = [&] {
+    io::PreparedScene prepared;
+    try {
+      prepared = io::prepare(io::parse_scene_json(record.scene_json));
+    } catch (const std::exception& e) {
+      return io::JobOutcome::failed(e.what());
+    }
+    if (!prepared.violations.empty()) return io::JobOutcome::failed(io::describe(prepared.violations));
+    return io::execute_job(prepared, options_.data_dir / record.result_file, *control, acoustic_cache_.get());
+  }();
+
   store::TransitionFields end;
   JobState final_state = JobState::kSucceeded;
   bool requeue = false;
-  try {
-    const io::PreparedScene prepared = io::prepare(io::parse_scene_json(record.scene_json));
-    if (!prepared.violations.empty()) {
-      // Validated at submit; only a changed validator gets here.
-      throw ServiceError(ErrorCode::kInvalidArgument, io::describe(prepared.violations));
-    }
-    io::Hdf5ResultWriter writer(options_.data_dir / record.result_file,
-                                io::scene_to_json(prepared.validated, true));
-    AcousticReuse reuse;
-    if (acoustic_cache_) reuse = {acoustic_cache_.get(), io::acoustic_stage_key(prepared.validated)};
-    const RunReport report = run_simulation(prepared.resolved, writer, *control, reuse);
-    end.report_blob = report_blob(report);
-    if (report.cancelled) {
+  switch (outcome.ending) {
+    case io::JobOutcome::Ending::kSucceeded:
+      end.report_blob = report_blob(outcome.report);
+      break;
+    case io::JobOutcome::Ending::kCancelled: {
+      end.report_blob = report_blob(outcome.report);
       std::lock_guard lock(mutex_);
       requeue = live_[id].stopped_for_drain;
       final_state = requeue ? JobState::kQueued : JobState::kCancelled;
-      if (!requeue) end.error_blob = error_blob(ErrorCode::kCancelled, "cancelled while running", report.sim_time_reached_s);
+      if (!requeue) {
+        end.error_blob = error_blob(ErrorCode::kCancelled, "cancelled while running", outcome.report.sim_time_reached_s);
+      }
+      break;
     }
-  } catch (const SolverError& e) {
-    final_state = JobState::kFailed;
-    end.error_blob = error_blob(ErrorCode::kAborted, e.what(), e.sim_time_s());
-    // What ran until the failure (effects, warnings, the stages' summaries)
-    // stays on the job, as it does in the result file.
-    end.report_blob = report_blob(e.partial_report());
-  } catch (const std::exception& e) {
-    final_state = JobState::kFailed;
-    end.error_blob = error_blob(ErrorCode::kInternal, e.what());
+    case io::JobOutcome::Ending::kSolverFailed:
+      final_state = JobState::kFailed;
+      end.error_blob = error_blob(ErrorCode::kAborted, outcome.error, outcome.error_sim_time_s);
+      // What ran until the failure (effects, warnings, the stages' summaries)
+      // stays on the job, as it does in the result file.
+      end.report_blob = report_blob(outcome.report);
+      break;
+    case io::JobOutcome::Ending::kError:
+      final_state = JobState::kFailed;
+      end.error_blob = error_blob(ErrorCode::kInternal, outcome.error);
+      break;
   }
 
   // Persist the last progress first, so the store's revision is at least
