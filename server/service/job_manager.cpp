@@ -20,8 +20,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using store::JobState;
 
-// Watchers wake at least this often to notice clients that left.
-constexpr auto kWatchPoll = std::chrono::milliseconds(200);
 // Progress reaches SQLite at most this often; watchers get every sample.
 constexpr auto kProgressPersistInterval = std::chrono::seconds(1);
 constexpr std::size_t kRecentlyFinishedKept = 64;
@@ -84,6 +82,12 @@ void JobManager::start() {
       error_blob(ErrorCode::kCancelled, "cancelled (the server stopped while cancelling)"));
   for (const auto& id : report.requeued) fmt::print(stderr, "sonodem-server: re-queued interrupted {}\n", id);
   for (const auto& id : report.failed) fmt::print(stderr, "sonodem-server: {} failed: attempts exhausted\n", id);
+  // The server listens already, so a watcher may be following one of these.
+  for (const auto* ids : {&report.requeued, &report.failed, &report.cancelled}) {
+    for (const auto& id : *ids) {
+      if (const auto record = store_.get(id)) publish_change(*record);
+    }
+  }
   std::lock_guard lock(mutex_);
   for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this, i] { worker_loop(i); });
 }
@@ -162,7 +166,6 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
         ++work_epoch_;
       }
       work_.notify_one();
-      changed_.notify_all();
       *response.mutable_job() = to_job(inserted.job, true);
       return response;
     }
@@ -225,7 +228,6 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
         ++work_epoch_;
       }
       work_.notify_all();  // one child per idle worker
-      changed_.notify_all();
       *response.mutable_job() = to_job(inserted.parent, true);
       return response;
     }
@@ -295,7 +297,7 @@ v1::Job JobManager::cancel(const std::string& job_id) {
         f.end_time_ms = now_ms();
         f.error_blob = error_blob(ErrorCode::kCancelled, "cancelled before it started");
         if (auto r = store_.transition(job_id, {JobState::kQueued}, JobState::kCancelled, f)) {
-          changed_.notify_all();
+          publish_change(*r);
           return to_job(*r, true);
         }
         continue;
@@ -311,7 +313,7 @@ v1::Job JobManager::cancel(const std::string& job_id) {
             if (it->second.control) it->second.control->request_stop();
           }
         }
-        changed_.notify_all();
+        publish_change(*r);
         return to_job(*r, true);
       }
       case JobState::kCancelling:
@@ -342,8 +344,12 @@ v1::Job JobManager::cancel_sweep(const store::JobRecord& record) {
       error_blob(ErrorCode::kCancelled, "cancelled (with every child that had not ended)"));
   if (!result) throw ServiceError(ErrorCode::kNotFound, fmt::format("no job '{}'", record.id));
   stop_running(result->stopping);
-  changed_.notify_all();
-  return to_job(result->parent, true);
+  v1::Job parent = to_job(result->parent, true);
+  // Every child that had not ended changed: queued ones are CANCELLED,
+  // running ones CANCELLING.
+  for (const auto& child : parent.child_job_ids()) publish(child);
+  publish(parent.id());
+  return parent;
 }
 
 void JobManager::stop_running(const std::vector<std::string>& ids) {
@@ -384,35 +390,19 @@ v1::JobEvent JobManager::current_event(const std::string& job_id, std::int64_t s
   return make_event_locked(job, nullptr, since_revision);
 }
 
-std::optional<v1::JobEvent> JobManager::wait_event(const std::string& job_id, std::int64_t after_revision,
-                                                   Clock::time_point deadline) {
-  while (true) {
-    {
-      std::unique_lock lock(mutex_);
-      auto it = live_.find(job_id);
-      if (it != live_.end()) {
-        if (it->second.job.revision() > after_revision) {
-          return make_event_locked(it->second.job, &it->second.samples, after_revision);
-        }
-        if (is_terminal(it->second.job.state())) return std::nullopt;  // nothing more will come
-        const auto wake = std::min(deadline, Clock::now() + kWatchPoll);
-        changed_.wait_until(lock, wake);
-        if (Clock::now() >= deadline) return std::nullopt;
-        continue;
-      }
-    }
-    // Not in memory (queued, or ended long ago): the store is the truth.
-    const v1::Job job = to_job(must_get(job_id), false);
-    if (job.revision() > after_revision) {
-      std::lock_guard lock(mutex_);
-      return make_event_locked(job, nullptr, after_revision);
-    }
-    if (is_terminal(job.state())) return std::nullopt;
-    std::unique_lock lock(mutex_);
-    const auto wake = std::min(deadline, Clock::now() + kWatchPoll);
-    changed_.wait_until(lock, wake);
-    if (Clock::now() >= deadline) return std::nullopt;
-  }
+std::unique_ptr<Subscription> JobManager::subscribe(const std::string& job_id, std::int64_t since_revision,
+                                                    JobEventCallback callback) {
+  return subscriptions_->subscribe(job_id, since_revision, std::move(callback),
+                                   [this, &job_id](std::int64_t since) { return current_event(job_id, since); });
+}
+
+void JobManager::publish(const std::string& job_id) {
+  subscriptions_->publish(job_id, [this, &job_id](std::int64_t since) { return current_event(job_id, since); });
+}
+
+void JobManager::publish_change(const store::JobRecord& record) {
+  publish(record.id);
+  if (!record.parent_job_id.empty()) publish(record.parent_job_id);
 }
 
 // ---- results -----------------------------------------------------------
@@ -485,7 +475,7 @@ void JobManager::run_job(const store::JobRecord& record) {
     live_[id].job.set_state(v1::CANCELLING);
     control->request_stop();
   }
-  changed_.notify_all();
+  publish_change(record);  // claimed: RUNNING, and a sweep parent follows
   control->on_progress = [this, id](const ProgressSample& s) { on_progress(id, s); };
 
   // The stored scene was validated at submit; only a changed validator
@@ -581,7 +571,7 @@ void JobManager::finish_live(const std::string& id, const store::JobRecord& fina
       recently_finished_.pop_front();
     }
   }
-  changed_.notify_all();
+  publish_change(final_record);
 }
 
 void JobManager::on_progress(const std::string& id, const ProgressSample& s) {
@@ -609,7 +599,7 @@ void JobManager::on_progress(const std::string& id, const ProgressSample& s) {
       persist.emplace(live.job.revision(), live.job.progress().SerializeAsString());
     }
   }
-  changed_.notify_all();
+  publish(id);
   if (persist) {
     try {
       store_.update_progress(id, persist->first, persist->second);
@@ -647,7 +637,6 @@ void JobManager::drain(std::chrono::milliseconds timeout) {
     if (t.joinable()) t.join();
   }
   workers_.clear();
-  changed_.notify_all();
 }
 
 // ---- conversion --------------------------------------------------------

@@ -1,6 +1,6 @@
 // The core of the server: accepts jobs into the SQLite store, runs them on
-// a fixed pool of worker threads, cancels them cooperatively, tells
-// watchers about every change, and serves their result files. Knows
+// a fixed pool of worker threads, cancels them cooperatively, tells its
+// subscribers about every change, and serves their result files. Knows
 // nothing of gRPC (simulation_service.cpp is the thin adapter).
 //
 // Sweeps: a submission with a sweep is stored as a parent job and its
@@ -27,7 +27,9 @@
 
 #include "run/run_control.hpp"
 #include "io/acoustic_cache.hpp"
+#include "service/job_subscriptions.hpp"
 #include "service/service_error.hpp"
+#include "service/subscription.hpp"
 #include "sonodem/v1/job_service.pb.h"
 #include "store/job_store.hpp"
 
@@ -61,14 +63,14 @@ class JobManager {
   v1::ListJobsResponse list(const v1::ListJobsRequest& request);
   v1::Job cancel(const std::string& job_id);
 
-  // The job now, with the progress samples after since_revision.
-  v1::JobEvent current_event(const std::string& job_id, std::int64_t since_revision);
-  // Waits until the job's revision exceeds after_revision (then returns the
-  // event with the samples after after_revision) or until the deadline
-  // (nullopt). Wakes at least every poll interval so callers can notice a
-  // client that left.
-  std::optional<v1::JobEvent> wait_event(const std::string& job_id, std::int64_t after_revision,
-                                         std::chrono::steady_clock::time_point deadline);
+  // Calls `callback` with the job's event now (the samples after
+  // since_revision) before returning, then at every revision change with
+  // the samples since the previous call: from the thread that made the
+  // change, one call at a time, in revision order, without the manager's
+  // lock held. NOT_FOUND for an unknown job. Destroying the handle
+  // unsubscribes; it may outlive the manager.
+  std::unique_ptr<Subscription> subscribe(const std::string& job_id, std::int64_t since_revision,
+                                          JobEventCallback callback);
 
   // The result file of an ended job (FAILED_PRECONDITION before it ends,
   // NOT_FOUND if the job wrote none).
@@ -105,16 +107,22 @@ class JobManager {
   void on_progress(const std::string& job_id, const ProgressSample& sample);
   // The record as the API's message; the live state wins while running.
   v1::Job to_job(const store::JobRecord& record, bool with_scene);
+  // The job now, with the progress samples after since_revision.
+  v1::JobEvent current_event(const std::string& job_id, std::int64_t since_revision);
   v1::JobEvent make_event_locked(const v1::Job& job, const std::deque<v1::Progress>* samples,
                                  std::int64_t since_revision);
   store::JobRecord must_get(const std::string& job_id);
   void finish_live(const std::string& job_id, const store::JobRecord& final_record);
+  // Tells the job's subscribers about a change; never with mutex_ held.
+  void publish(const std::string& job_id);
+  // The job and, for a sweep child, its parent (whose state and revision
+  // follow the child's in the store).
+  void publish_change(const store::JobRecord& record);
 
   ManagerOptions options_;
   store::JobStore store_;
   std::unique_ptr<io::AcousticCacheDirectory> acoustic_cache_;  // null: reuse off
   mutable std::mutex mutex_;
-  std::condition_variable changed_;    // any job changed (watchers)
   std::condition_variable work_;       // a job was queued, or stop (workers)
   std::map<std::string, LiveJob> live_;
   std::deque<std::string> recently_finished_;
@@ -122,6 +130,7 @@ class JobManager {
   bool draining_ = false;
   bool stop_workers_ = false;
   std::vector<std::thread> workers_;
+  std::shared_ptr<JobSubscriptions> subscriptions_ = JobSubscriptions::create();
 };
 
 }  // namespace sonodem::service

@@ -1,35 +1,42 @@
-// The gRPC adapter: each handler converts the request, calls the job
-// manager, and maps ServiceError to a grpc::Status. No simulation work runs
-// here; unary handlers return at once.
+// The gRPC adapter, on gRPC's callback API: each handler converts the
+// request, calls the job manager, and maps ServiceError to a grpc::Status.
+// No simulation work runs here and no thread waits for a client: unary
+// handlers finish before they return, WatchJob follows the manager's
+// subscription (watch_reactor.hpp), DownloadResults reads the next chunk
+// when the previous one is out (download_reactor.hpp).
 #pragma once
 
 #include "service/job_manager.hpp"
+#include "service/watch_reactor.hpp"
 #include "sonodem/v1/job_service.grpc.pb.h"
 
 namespace sonodem::service {
 
-class SimulationService final : public v1::SimulationService::Service {
+class SimulationService final : public v1::SimulationService::CallbackService {
  public:
   explicit SimulationService(JobManager& manager) : manager_(manager) {}
 
-  grpc::Status SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest*, v1::SubmitJobResponse*) override;
-  grpc::Status GetJob(grpc::ServerContext*, const v1::GetJobRequest*, v1::Job*) override;
-  grpc::Status ListJobs(grpc::ServerContext*, const v1::ListJobsRequest*, v1::ListJobsResponse*) override;
-  grpc::Status CancelJob(grpc::ServerContext*, const v1::CancelJobRequest*, v1::Job*) override;
-  grpc::Status WatchJob(grpc::ServerContext*, const v1::WatchJobRequest*,
-                        grpc::ServerWriter<v1::JobEvent>*) override;
-  grpc::Status ListResults(grpc::ServerContext*, const v1::ListResultsRequest*,
-                           v1::ListResultsResponse*) override;
-  grpc::Status ReadSeries(grpc::ServerContext*, const v1::ReadSeriesRequest*, v1::Series*) override;
-  grpc::Status DownloadResults(grpc::ServerContext*, const v1::DownloadResultsRequest*,
-                               grpc::ServerWriter<v1::FileChunk>*) override;
+  grpc::ServerUnaryReactor* SubmitJob(grpc::CallbackServerContext*, const v1::SubmitJobRequest*,
+                                      v1::SubmitJobResponse*) override;
+  grpc::ServerUnaryReactor* GetJob(grpc::CallbackServerContext*, const v1::GetJobRequest*, v1::Job*) override;
+  grpc::ServerUnaryReactor* ListJobs(grpc::CallbackServerContext*, const v1::ListJobsRequest*,
+                                     v1::ListJobsResponse*) override;
+  grpc::ServerUnaryReactor* CancelJob(grpc::CallbackServerContext*, const v1::CancelJobRequest*, v1::Job*) override;
+  grpc::ServerWriteReactor<v1::JobEvent>* WatchJob(grpc::CallbackServerContext*, const v1::WatchJobRequest*) override;
+  grpc::ServerUnaryReactor* ListResults(grpc::CallbackServerContext*, const v1::ListResultsRequest*,
+                                        v1::ListResultsResponse*) override;
+  grpc::ServerUnaryReactor* ReadSeries(grpc::CallbackServerContext*, const v1::ReadSeriesRequest*,
+                                       v1::Series*) override;
+  grpc::ServerWriteReactor<v1::FileChunk>* DownloadResults(grpc::CallbackServerContext*,
+                                                           const v1::DownloadResultsRequest*) override;
 
-  // Ends every open watch stream (at shutdown, before the server stops).
-  void stop_streams() { stopping_.store(true); }
+  // Ends every open watch stream with UNAVAILABLE (at shutdown, before the
+  // server stops).
+  void stop_streams() { watches_.stop_all(); }
 
  private:
   JobManager& manager_;
-  std::atomic<bool> stopping_{false};
+  WatchStreams watches_;
 };
 
 }  // namespace sonodem::service

@@ -1,0 +1,37 @@
+#include "service/status_mapping.hpp"
+
+#include "io/hdf5_result_reader.hpp"
+#include "io/scene_codec.hpp"
+
+namespace sonodem::service {
+
+grpc::Status to_status(const ServiceError& e) {
+  const auto code = static_cast<grpc::StatusCode>(static_cast<int>(e.code()));
+  if (e.violations().empty()) return grpc::Status(code, e.what());
+  v1::ErrorDetails details;
+  for (const auto& v : e.violations()) *details.add_field_violations() = io::to_proto(v);
+  return grpc::Status(code, e.what(), details.SerializeAsString());
+}
+
+grpc::Status status_of_current_exception() {
+  try {
+    throw;
+  } catch (const ServiceError& e) {
+    return to_status(e);
+  } catch (const io::ResultFileError& e) {
+    return grpc::Status(grpc::StatusCode::NOT_FOUND, e.what());
+  } catch (const std::exception& e) {
+    return grpc::Status(grpc::StatusCode::INTERNAL, e.what());
+  } catch (...) {
+    return grpc::Status(grpc::StatusCode::INTERNAL, "unknown error");
+  }
+}
+
+void require_job_id(const std::string& id) {
+  if (id.empty()) {
+    throw ServiceError(ErrorCode::kInvalidArgument, "job_id is empty",
+                       {{"job_id", "", "a job id such as job-000001", ""}});
+  }
+}
+
+}  // namespace sonodem::service
