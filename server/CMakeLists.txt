@@ -17,9 +17,11 @@ target_compile_options(sonodem_store PRIVATE -Wall -Wextra)
 file(GLOB SONODEM_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/service/*.cpp)
 add_library(sonodem_service STATIC ${SONODEM_SERVICE_SOURCES})
 target_include_directories(sonodem_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sonodem_service PUBLIC sonodem_io sonodem_store gRPC::grpc++
-  gRPC::grpc++_reflection)
+target_link_libraries(sonodem_service PUBLIC sonodem_io sonodem_store gRPC::grpc++)
 target_compile_options(sonodem_service PRIVATE -Wall -Wextra)
 
+# Reflection only in the executable: gRPC's reflection library carries its
+# own copy of the reflection messages, so a test linking the service next
+# to the reflection client stubs would register them twice.
 add_executable(sonodem-server main.cpp)
-target_link_libraries(sonodem-server PRIVATE sonodem_service)
+target_link_libraries(sonodem-server PRIVATE sonodem_service gRPC::grpc++_reflection)

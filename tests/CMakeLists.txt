@@ -17,12 +17,14 @@ target_include_directories(sonodem_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(sonodem_unit_tests PRIVATE sonodem_io sonodem_store GTest::gtest_main)
 gtest_discover_tests(sonodem_unit_tests DISCOVERY_TIMEOUT 60)
 
-# The service through a real server process on loopback with real clients.
+# The service through a real server process on loopback with real clients;
+# and the gRPC adapter alone, in this process over a fake job backend
+# (test_service_adapter.cpp, which links sonodem_service).
 file(GLOB SERVICE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/service/*.cpp)
 if(SERVICE_TEST_SOURCES)
   add_executable(sonodem_service_tests ${SERVICE_TEST_SOURCES})
   target_include_directories(sonodem_service_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(sonodem_service_tests PRIVATE sonodem_io sonodem_reflection_client GTest::gtest_main)
+  target_link_libraries(sonodem_service_tests PRIVATE sonodem_service sonodem_reflection_client GTest::gtest_main)
   target_compile_definitions(sonodem_service_tests PRIVATE
     SONODEM_SERVER_BIN="$<TARGET_FILE:sonodem-server>"
     SONODEM_CLI_BIN="$<TARGET_FILE:sonodem>")

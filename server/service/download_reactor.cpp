@@ -8,7 +8,7 @@
 
 namespace sonodem::service {
 
-DownloadReactor* DownloadReactor::start(JobManager& jobs, const v1::DownloadResultsRequest& request) {
+DownloadReactor* DownloadReactor::start(JobBackend& jobs, const v1::DownloadResultsRequest& request) {
   constexpr std::uint32_t kDefaultChunk = 1u << 20, kMaxChunk = 4u << 20;
   auto* reactor = new DownloadReactor();
   const grpc::Status status = guarded([&] {

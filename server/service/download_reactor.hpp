@@ -8,7 +8,7 @@
 #include <fstream>
 #include <string>
 
-#include "service/job_manager.hpp"
+#include "service/job_backend.hpp"
 #include "sonodem/v1/job_service.pb.h"
 
 namespace sonodem::service {
@@ -19,7 +19,7 @@ class DownloadReactor final : public grpc::ServerWriteReactor<v1::FileChunk> {
   // job, not ended, no file, a chunk size over the limit) finishes the
   // stream with that status. gRPC owns the reactor; it deletes itself in
   // OnDone.
-  static DownloadReactor* start(JobManager& jobs, const v1::DownloadResultsRequest& request);
+  static DownloadReactor* start(JobBackend& jobs, const v1::DownloadResultsRequest& request);
 
   void OnWriteDone(bool ok) override;
   void OnDone() override { delete this; }

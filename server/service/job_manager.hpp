@@ -1,7 +1,8 @@
 // The core of the server: accepts jobs into the SQLite store, runs them on
 // a fixed pool of worker threads, cancels them cooperatively, tells its
 // subscribers about every change, and serves their result files. Knows
-// nothing of gRPC (simulation_service.cpp is the thin adapter).
+// nothing of gRPC (simulation_service.cpp is the thin adapter, which sees it
+// as a JobBackend).
 //
 // Sweeps: a submission with a sweep is stored as a parent job and its
 // children in one transaction; the children are ordinary queued jobs for
@@ -27,6 +28,7 @@
 
 #include "run/run_control.hpp"
 #include "io/acoustic_cache.hpp"
+#include "service/job_backend.hpp"
 #include "service/job_subscriptions.hpp"
 #include "service/service_error.hpp"
 #include "service/subscription.hpp"
@@ -47,10 +49,10 @@ struct ManagerOptions {
   std::uintmax_t acoustic_cache_bytes = std::uintmax_t{4} << 30;
 };
 
-class JobManager {
+class JobManager final : public JobBackend {
  public:
   explicit JobManager(ManagerOptions options);
-  ~JobManager();  // stops workers (as drain with zero timeout)
+  ~JobManager() override;  // stops workers (as drain with zero timeout)
   JobManager(const JobManager&) = delete;
   JobManager& operator=(const JobManager&) = delete;
 
@@ -58,10 +60,10 @@ class JobManager {
   void start();
 
   // Throws ServiceError on every failure below.
-  v1::SubmitJobResponse submit(const v1::SubmitJobRequest& request);
-  v1::Job get(const std::string& job_id);
-  v1::ListJobsResponse list(const v1::ListJobsRequest& request);
-  v1::Job cancel(const std::string& job_id);
+  v1::SubmitJobResponse submit(const v1::SubmitJobRequest& request) override;
+  v1::Job get(const std::string& job_id) override;
+  v1::ListJobsResponse list(const v1::ListJobsRequest& request) override;
+  v1::Job cancel(const std::string& job_id) override;
 
   // Calls `callback` with the job's event now (the samples after
   // since_revision) before returning, then at every revision change with
@@ -70,11 +72,11 @@ class JobManager {
   // lock held. NOT_FOUND for an unknown job. Destroying the handle
   // unsubscribes; it may outlive the manager.
   std::unique_ptr<Subscription> subscribe(const std::string& job_id, std::int64_t since_revision,
-                                          JobEventCallback callback);
+                                          JobEventCallback callback) override;
 
   // The result file of an ended job (FAILED_PRECONDITION before it ends,
   // NOT_FOUND if the job wrote none).
-  std::filesystem::path result_path(const std::string& job_id);
+  std::filesystem::path result_path(const std::string& job_id) override;
 
   // Graceful stop (SIGTERM): refuse new jobs, stop claiming, give running
   // jobs up to `timeout` to finish, then stop them and put them back in the

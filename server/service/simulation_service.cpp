@@ -20,34 +20,34 @@ grpc::ServerUnaryReactor* finished(grpc::CallbackServerContext* context, const g
 grpc::ServerUnaryReactor* SimulationService::SubmitJob(grpc::CallbackServerContext* context,
                                                        const v1::SubmitJobRequest* request,
                                                        v1::SubmitJobResponse* response) {
-  return finished(context, guarded([&] { *response = manager_.submit(*request); }));
+  return finished(context, guarded([&] { *response = jobs_.submit(*request); }));
 }
 
 grpc::ServerUnaryReactor* SimulationService::GetJob(grpc::CallbackServerContext* context,
                                                     const v1::GetJobRequest* request, v1::Job* response) {
   return finished(context, guarded([&] {
                     require_job_id(request->job_id());
-                    *response = manager_.get(request->job_id());
+                    *response = jobs_.get(request->job_id());
                   }));
 }
 
 grpc::ServerUnaryReactor* SimulationService::ListJobs(grpc::CallbackServerContext* context,
                                                       const v1::ListJobsRequest* request,
                                                       v1::ListJobsResponse* response) {
-  return finished(context, guarded([&] { *response = manager_.list(*request); }));
+  return finished(context, guarded([&] { *response = jobs_.list(*request); }));
 }
 
 grpc::ServerUnaryReactor* SimulationService::CancelJob(grpc::CallbackServerContext* context,
                                                        const v1::CancelJobRequest* request, v1::Job* response) {
   return finished(context, guarded([&] {
                     require_job_id(request->job_id());
-                    *response = manager_.cancel(request->job_id());
+                    *response = jobs_.cancel(request->job_id());
                   }));
 }
 
 grpc::ServerWriteReactor<v1::JobEvent>* SimulationService::WatchJob(grpc::CallbackServerContext*,
                                                                     const v1::WatchJobRequest* request) {
-  return WatchReactor::start(manager_, watches_, *request);
+  return WatchReactor::start(jobs_, watches_, *request);
 }
 
 grpc::ServerUnaryReactor* SimulationService::ListResults(grpc::CallbackServerContext* context,
@@ -55,7 +55,7 @@ grpc::ServerUnaryReactor* SimulationService::ListResults(grpc::CallbackServerCon
                                                          v1::ListResultsResponse* response) {
   return finished(context, guarded([&] {
                     require_job_id(request->job_id());
-                    const auto path = manager_.result_path(request->job_id());
+                    const auto path = jobs_.result_path(request->job_id());
                     io::Hdf5ResultReader reader(path);
                     response->set_job_id(request->job_id());
                     for (const auto& d : reader.datasets()) {
@@ -78,7 +78,7 @@ grpc::ServerUnaryReactor* SimulationService::ReadSeries(grpc::CallbackServerCont
                       throw ServiceError(ErrorCode::kInvalidArgument, "series name is empty",
                                          {{"name", "", "a series such as bubble/radius (see ListResults)", ""}});
                     }
-                    io::Hdf5ResultReader reader(manager_.result_path(request->job_id()));
+                    io::Hdf5ResultReader reader(jobs_.result_path(request->job_id()));
                     const auto data = reader.read_series(request->name(), request->offset(), request->limit());
                     response->set_name(data.name);
                     response->set_unit(data.unit);
@@ -90,7 +90,7 @@ grpc::ServerUnaryReactor* SimulationService::ReadSeries(grpc::CallbackServerCont
 
 grpc::ServerWriteReactor<v1::FileChunk>* SimulationService::DownloadResults(
     grpc::CallbackServerContext*, const v1::DownloadResultsRequest* request) {
-  return DownloadReactor::start(manager_, *request);
+  return DownloadReactor::start(jobs_, *request);
 }
 
 }  // namespace sonodem::service

@@ -1,12 +1,13 @@
 // The gRPC adapter, on gRPC's callback API: each handler converts the
-// request, calls the job manager, and maps ServiceError to a grpc::Status.
-// No simulation work runs here and no thread waits for a client: unary
-// handlers finish before they return, WatchJob follows the manager's
-// subscription (watch_reactor.hpp), DownloadResults reads the next chunk
-// when the previous one is out (download_reactor.hpp).
+// request, calls the job backend (JobManager in the server, a fake in the
+// adapter's test), and maps ServiceError to a grpc::Status. No simulation
+// work runs here and no thread waits for a client: unary handlers finish
+// before they return, WatchJob follows the backend's subscription
+// (watch_reactor.hpp), DownloadResults reads the next chunk when the
+// previous one is out (download_reactor.hpp).
 #pragma once
 
-#include "service/job_manager.hpp"
+#include "service/job_backend.hpp"
 #include "service/watch_reactor.hpp"
 #include "sonodem/v1/job_service.grpc.pb.h"
 
@@ -14,7 +15,7 @@ namespace sonodem::service {
 
 class SimulationService final : public v1::SimulationService::CallbackService {
  public:
-  explicit SimulationService(JobManager& manager) : manager_(manager) {}
+  explicit SimulationService(JobBackend& jobs) : jobs_(jobs) {}
 
   grpc::ServerUnaryReactor* SubmitJob(grpc::CallbackServerContext*, const v1::SubmitJobRequest*,
                                       v1::SubmitJobResponse*) override;
@@ -35,7 +36,7 @@ class SimulationService final : public v1::SimulationService::CallbackService {
   void stop_streams() { watches_.stop_all(); }
 
  private:
-  JobManager& manager_;
+  JobBackend& jobs_;
   WatchStreams watches_;
 };
 

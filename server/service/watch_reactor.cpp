@@ -54,7 +54,7 @@ void WatchStreams::remove(WatchReactor* reactor) {
 
 // ---- WatchReactor --------------------------------------------------------
 
-WatchReactor* WatchReactor::start(JobManager& jobs, WatchStreams& streams, const v1::WatchJobRequest& request) {
+WatchReactor* WatchReactor::start(JobBackend& jobs, WatchStreams& streams, const v1::WatchJobRequest& request) {
   auto* reactor = new WatchReactor(streams);
   // Registered before subscribing, so that a shutdown from here on reaches it.
   const bool open = streams.add(reactor);

@@ -1,5 +1,5 @@
 // WatchJob's stream: the job's current event first, then one event per
-// change, until the job ends. Fed by the job manager's subscription, so no
+// change, until the job ends. Fed by the backend's subscription, so no
 // thread waits per watcher and nothing polls.
 //
 // One write is in flight at a time. Events that arrive meanwhile are
@@ -21,7 +21,7 @@
 #include <optional>
 #include <set>
 
-#include "service/job_manager.hpp"
+#include "service/job_backend.hpp"
 #include "service/subscription.hpp"
 #include "sonodem/v1/job_service.pb.h"
 
@@ -51,7 +51,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
   // Subscribes and starts the stream; a failure (no such job, an empty id)
   // finishes it with that status. gRPC owns the reactor; it deletes itself
   // in OnDone.
-  static WatchReactor* start(JobManager& jobs, WatchStreams& streams, const v1::WatchJobRequest& request);
+  static WatchReactor* start(JobBackend& jobs, WatchStreams& streams, const v1::WatchJobRequest& request);
 
   void OnWriteDone(bool ok) override;
   void OnCancel() override;
