@@ -10,11 +10,12 @@ if(PHYSICS_TEST_SOURCES)
   gtest_discover_tests(sonodem_physics_tests DISCOVERY_TIMEOUT 60)
 endif()
 
-# Units of the service side: scene codec, validation, store, result files.
+# Units of the service side: scene codec, validation, store, result files,
+# the job manager's subscriptions.
 file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(sonodem_unit_tests ${UNIT_TEST_SOURCES})
 target_include_directories(sonodem_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sonodem_unit_tests PRIVATE sonodem_io sonodem_store GTest::gtest_main)
+target_link_libraries(sonodem_unit_tests PRIVATE sonodem_io sonodem_store sonodem_service GTest::gtest_main)
 gtest_discover_tests(sonodem_unit_tests DISCOVERY_TIMEOUT 60)
 
 # The service through a real server process on loopback with real clients;
