@@ -7,12 +7,10 @@
 #include <charconv>
 
 #include "io/cost_estimate_codec.hpp"
-#include "io/hdf5_result_writer.hpp"
+#include "io/job_execution.hpp"
 #include "io/job_trace.hpp"
 #include "io/scene_codec.hpp"
 #include "io/sweep.hpp"
-#include "run/simulation.hpp"
-#include "core/solver_error.hpp"
 #include "plan/cost_estimate.hpp"
 #include "plan/expected_error.hpp"
 
@@ -22,8 +20,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using store::JobState;
 
-// Watchers wake at least this often to notice clients that left.
-constexpr auto kWatchPoll = std::chrono::milliseconds(200);
 // Progress reaches SQLite at most this often; watchers get every sample.
 constexpr auto kProgressPersistInterval = std::chrono::seconds(1);
 constexpr std::size_t kRecentlyFinishedKept = 64;
@@ -86,6 +82,12 @@ void JobManager::start() {
       error_blob(ErrorCode::kCancelled, "cancelled (the server stopped while cancelling)"));
   for (const auto& id : report.requeued) fmt::print(stderr, "sonodem-server: re-queued interrupted {}\n", id);
   for (const auto& id : report.failed) fmt::print(stderr, "sonodem-server: {} failed: attempts exhausted\n", id);
+  // The server listens already, so a watcher may be following one of these.
+  for (const auto* ids : {&report.requeued, &report.failed, &report.cancelled}) {
+    for (const auto& id : *ids) {
+      if (const auto record = store_.get(id)) publish_change(*record);
+    }
+  }
   std::lock_guard lock(mutex_);
   for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this, i] { worker_loop(i); });
 }
@@ -164,8 +166,7 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
         ++work_epoch_;
       }
       work_.notify_one();
-      changed_.notify_all();
-      *response.mutable_job() = to_job(inserted.job, true);
+      *response.mutable_job() = to_job(inserted.job, true, /*live_state=*/false);
       return response;
     }
     existing = inserted.job;  // lost a race with the same request_id
@@ -227,7 +228,6 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
         ++work_epoch_;
       }
       work_.notify_all();  // one child per idle worker
-      changed_.notify_all();
       *response.mutable_job() = to_job(inserted.parent, true);
       return response;
     }
@@ -297,7 +297,7 @@ v1::Job JobManager::cancel(const std::string& job_id) {
         f.end_time_ms = now_ms();
         f.error_blob = error_blob(ErrorCode::kCancelled, "cancelled before it started");
         if (auto r = store_.transition(job_id, {JobState::kQueued}, JobState::kCancelled, f)) {
-          changed_.notify_all();
+          publish_change(*r);
           return to_job(*r, true);
         }
         continue;
@@ -313,7 +313,7 @@ v1::Job JobManager::cancel(const std::string& job_id) {
             if (it->second.control) it->second.control->request_stop();
           }
         }
-        changed_.notify_all();
+        publish_change(*r);
         return to_job(*r, true);
       }
       case JobState::kCancelling:
@@ -344,8 +344,12 @@ v1::Job JobManager::cancel_sweep(const store::JobRecord& record) {
       error_blob(ErrorCode::kCancelled, "cancelled (with every child that had not ended)"));
   if (!result) throw ServiceError(ErrorCode::kNotFound, fmt::format("no job '{}'", record.id));
   stop_running(result->stopping);
-  changed_.notify_all();
-  return to_job(result->parent, true);
+  v1::Job parent = to_job(result->parent, true);
+  // Every child that had not ended changed: queued ones are CANCELLED,
+  // running ones CANCELLING.
+  for (const auto& child : parent.child_job_ids()) publish(child);
+  publish(parent.id());
+  return parent;
 }
 
 void JobManager::stop_running(const std::vector<std::string>& ids) {
@@ -386,35 +390,19 @@ v1::JobEvent JobManager::current_event(const std::string& job_id, std::int64_t s
   return make_event_locked(job, nullptr, since_revision);
 }
 
-std::optional<v1::JobEvent> JobManager::wait_event(const std::string& job_id, std::int64_t after_revision,
-                                                   Clock::time_point deadline) {
-  while (true) {
-    {
-      std::unique_lock lock(mutex_);
-      auto it = live_.find(job_id);
-      if (it != live_.end()) {
-        if (it->second.job.revision() > after_revision) {
-          return make_event_locked(it->second.job, &it->second.samples, after_revision);
-        }
-        if (is_terminal(it->second.job.state())) return std::nullopt;  // nothing more will come
-        const auto wake = std::min(deadline, Clock::now() + kWatchPoll);
-        changed_.wait_until(lock, wake);
-        if (Clock::now() >= deadline) return std::nullopt;
-        continue;
-      }
-    }
-    // Not in memory (queued, or ended long ago): the store is the truth.
-    const v1::Job job = to_job(must_get(job_id), false);
-    if (job.revision() > after_revision) {
-      std::lock_guard lock(mutex_);
-      return make_event_locked(job, nullptr, after_revision);
-    }
-    if (is_terminal(job.state())) return std::nullopt;
-    std::unique_lock lock(mutex_);
-    const auto wake = std::min(deadline, Clock::now() + kWatchPoll);
-    changed_.wait_until(lock, wake);
-    if (Clock::now() >= deadline) return std::nullopt;
-  }
+std::unique_ptr<Subscription> JobManager::subscribe(const std::string& job_id, std::int64_t since_revision,
+                                                    JobEventCallback callback) {
+  return subscriptions_->subscribe(job_id, since_revision, std::move(callback),
+                                   [this, &job_id](std::int64_t since) { return current_event(job_id, since); });
+}
+
+void JobManager::publish(const std::string& job_id) {
+  subscriptions_->publish(job_id, [this, &job_id](std::int64_t since) { return current_event(job_id, since); });
+}
+
+void JobManager::publish_change(const store::JobRecord& record) {
+  publish(record.id);
+  if (!record.parent_job_id.empty()) publish(record.parent_job_id);
 }
 
 // ---- results -----------------------------------------------------------
@@ -487,39 +475,50 @@ void JobManager::run_job(const store::JobRecord& record) {
     live_[id].job.set_state(v1::CANCELLING);
     control->request_stop();
   }
-  changed_.notify_all();
+  publish_change(record);  // claimed: RUNNING, and a sweep parent follows
   control->on_progress = [this, id](const ProgressSample& s) { on_progress(id, s); };
+
+  // The stored scene was validated at submit; only a changed validator
+  // makes it fail here.
+  const io::JobOutcome outcome = [&] {
+    io::PreparedScene prepared;
+    try {
+      prepared = io::prepare(io::parse_scene_json(record.scene_json));
+    } catch (const std::exception& e) {
+      return io::JobOutcome::failed(e.what());
+    }
+    if (!prepared.violations.empty()) return io::JobOutcome::failed(io::describe(prepared.violations));
+    return io::execute_job(prepared, options_.data_dir / record.result_file, *control, acoustic_cache_.get());
+  }();
 
   store::TransitionFields end;
   JobState final_state = JobState::kSucceeded;
   bool requeue = false;
-  try {
-    const io::PreparedScene prepared = io::prepare(io::parse_scene_json(record.scene_json));
-    if (!prepared.violations.empty()) {
-      // Validated at submit; only a changed validator gets here.
-      throw ServiceError(ErrorCode::kInvalidArgument, io::describe(prepared.violations));
-    }
-    io::Hdf5ResultWriter writer(options_.data_dir / record.result_file,
-                                io::scene_to_json(prepared.validated, true));
-    AcousticReuse reuse;
-    if (acoustic_cache_) reuse = {acoustic_cache_.get(), io::acoustic_stage_key(prepared.validated)};
-    const RunReport report = run_simulation(prepared.resolved, writer, *control, reuse);
-    end.report_blob = report_blob(report);
-    if (report.cancelled) {
+  switch (outcome.ending) {
+    case io::JobOutcome::Ending::kSucceeded:
+      end.report_blob = report_blob(outcome.report);
+      break;
+    case io::JobOutcome::Ending::kCancelled: {
+      end.report_blob = report_blob(outcome.report);
       std::lock_guard lock(mutex_);
       requeue = live_[id].stopped_for_drain;
       final_state = requeue ? JobState::kQueued : JobState::kCancelled;
-      if (!requeue) end.error_blob = error_blob(ErrorCode::kCancelled, "cancelled while running", report.sim_time_reached_s);
+      if (!requeue) {
+        end.error_blob = error_blob(ErrorCode::kCancelled, "cancelled while running", outcome.report.sim_time_reached_s);
+      }
+      break;
     }
-  } catch (const SolverError& e) {
-    final_state = JobState::kFailed;
-    end.error_blob = error_blob(ErrorCode::kAborted, e.what(), e.sim_time_s());
-    // What ran until the failure (effects, warnings, the stages' summaries)
-    // stays on the job, as it does in the result file.
-    end.report_blob = report_blob(e.partial_report());
-  } catch (const std::exception& e) {
-    final_state = JobState::kFailed;
-    end.error_blob = error_blob(ErrorCode::kInternal, e.what());
+    case io::JobOutcome::Ending::kSolverFailed:
+      final_state = JobState::kFailed;
+      end.error_blob = error_blob(ErrorCode::kAborted, outcome.error, outcome.error_sim_time_s);
+      // What ran until the failure (effects, warnings, the stages' summaries)
+      // stays on the job, as it does in the result file.
+      end.report_blob = report_blob(outcome.report);
+      break;
+    case io::JobOutcome::Ending::kError:
+      final_state = JobState::kFailed;
+      end.error_blob = error_blob(ErrorCode::kInternal, outcome.error);
+      break;
   }
 
   // Persist the last progress first, so the store's revision is at least
@@ -572,7 +571,7 @@ void JobManager::finish_live(const std::string& id, const store::JobRecord& fina
       recently_finished_.pop_front();
     }
   }
-  changed_.notify_all();
+  publish_change(final_record);
 }
 
 void JobManager::on_progress(const std::string& id, const ProgressSample& s) {
@@ -600,7 +599,7 @@ void JobManager::on_progress(const std::string& id, const ProgressSample& s) {
       persist.emplace(live.job.revision(), live.job.progress().SerializeAsString());
     }
   }
-  changed_.notify_all();
+  publish(id);
   if (persist) {
     try {
       store_.update_progress(id, persist->first, persist->second);
@@ -638,7 +637,6 @@ void JobManager::drain(std::chrono::milliseconds timeout) {
     if (t.joinable()) t.join();
   }
   workers_.clear();
-  changed_.notify_all();
 }
 
 // ---- conversion --------------------------------------------------------
@@ -707,7 +705,7 @@ void JobManager::fill_sweep(v1::Job& job, const store::JobRecord& r, bool with_t
   }
 }
 
-v1::Job JobManager::to_job(const store::JobRecord& r, bool with_scene) {
+v1::Job JobManager::to_job(const store::JobRecord& r, bool with_scene, bool live_state) {
   v1::Job job;
   job.set_id(r.id);
   job.set_state(static_cast<v1::JobState>(r.state));
@@ -749,6 +747,7 @@ v1::Job JobManager::to_job(const store::JobRecord& r, bool with_scene) {
     fill_sweep(job, r, with_scene);
     return job;  // never in live_: no worker runs a parent
   }
+  if (!live_state) return job;
   // While a worker runs it, memory is ahead of the store (progress).
   std::lock_guard lock(mutex_);
   if (auto it = live_.find(r.id); it != live_.end() && it->second.job.revision() > r.revision) {

@@ -1,7 +1,8 @@
 // The core of the server: accepts jobs into the SQLite store, runs them on
-// a fixed pool of worker threads, cancels them cooperatively, tells
-// watchers about every change, and serves their result files. Knows
-// nothing of gRPC (simulation_service.cpp is the thin adapter).
+// a fixed pool of worker threads, cancels them cooperatively, tells its
+// subscribers about every change, and serves their result files. Knows
+// nothing of gRPC (simulation_service.cpp is the thin adapter, which sees it
+// as a JobBackend).
 //
 // Sweeps: a submission with a sweep is stored as a parent job and its
 // children in one transaction; the children are ordinary queued jobs for
@@ -27,7 +28,10 @@
 
 #include "core/run_control.hpp"
 #include "io/acoustic_cache.hpp"
+#include "service/job_backend.hpp"
+#include "service/job_subscriptions.hpp"
 #include "service/service_error.hpp"
+#include "service/subscription.hpp"
 #include "sonodem/v1/job_service.pb.h"
 #include "store/job_store.hpp"
 
@@ -45,10 +49,10 @@ struct ManagerOptions {
   std::uintmax_t acoustic_cache_bytes = std::uintmax_t{4} << 30;
 };
 
-class JobManager {
+class JobManager final : public JobBackend {
  public:
   explicit JobManager(ManagerOptions options);
-  ~JobManager();  // stops workers (as drain with zero timeout)
+  ~JobManager() override;  // stops workers (as drain with zero timeout)
   JobManager(const JobManager&) = delete;
   JobManager& operator=(const JobManager&) = delete;
 
@@ -56,23 +60,23 @@ class JobManager {
   void start();
 
   // Throws ServiceError on every failure below.
-  v1::SubmitJobResponse submit(const v1::SubmitJobRequest& request);
-  v1::Job get(const std::string& job_id);
-  v1::ListJobsResponse list(const v1::ListJobsRequest& request);
-  v1::Job cancel(const std::string& job_id);
+  v1::SubmitJobResponse submit(const v1::SubmitJobRequest& request) override;
+  v1::Job get(const std::string& job_id) override;
+  v1::ListJobsResponse list(const v1::ListJobsRequest& request) override;
+  v1::Job cancel(const std::string& job_id) override;
 
-  // The job now, with the progress samples after since_revision.
-  v1::JobEvent current_event(const std::string& job_id, std::int64_t since_revision);
-  // Waits until the job's revision exceeds after_revision (then returns the
-  // event with the samples after after_revision) or until the deadline
-  // (nullopt). Wakes at least every poll interval so callers can notice a
-  // client that left.
-  std::optional<v1::JobEvent> wait_event(const std::string& job_id, std::int64_t after_revision,
-                                         std::chrono::steady_clock::time_point deadline);
+  // Calls `callback` with the job's event now (the samples after
+  // since_revision) before returning, then at every revision change with
+  // the samples since the previous call: from the thread that made the
+  // change, one call at a time, in revision order, without the manager's
+  // lock held. NOT_FOUND for an unknown job. Destroying the handle
+  // unsubscribes; it may outlive the manager.
+  std::unique_ptr<Subscription> subscribe(const std::string& job_id, std::int64_t since_revision,
+                                          JobEventCallback callback) override;
 
   // The result file of an ended job (FAILED_PRECONDITION before it ends,
   // NOT_FOUND if the job wrote none).
-  std::filesystem::path result_path(const std::string& job_id);
+  std::filesystem::path result_path(const std::string& job_id) override;
 
   // Graceful stop (SIGTERM): refuse new jobs, stop claiming, give running
   // jobs up to `timeout` to finish, then stop them and put them back in the
@@ -104,17 +108,25 @@ class JobManager {
   void run_job(const store::JobRecord& record);
   void on_progress(const std::string& job_id, const ProgressSample& sample);
   // The record as the API's message; the live state wins while running.
-  v1::Job to_job(const store::JobRecord& record, bool with_scene);
+  // With live_state false: the record exactly as stored (SubmitJob's reply
+  // is the QUEUED job the call created, even if a worker claimed it since).
+  v1::Job to_job(const store::JobRecord& record, bool with_scene, bool live_state = true);
+  // The job now, with the progress samples after since_revision.
+  v1::JobEvent current_event(const std::string& job_id, std::int64_t since_revision);
   v1::JobEvent make_event_locked(const v1::Job& job, const std::deque<v1::Progress>* samples,
                                  std::int64_t since_revision);
   store::JobRecord must_get(const std::string& job_id);
   void finish_live(const std::string& job_id, const store::JobRecord& final_record);
+  // Tells the job's subscribers about a change; never with mutex_ held.
+  void publish(const std::string& job_id);
+  // The job and, for a sweep child, its parent (whose state and revision
+  // follow the child's in the store).
+  void publish_change(const store::JobRecord& record);
 
   ManagerOptions options_;
   store::JobStore store_;
   std::unique_ptr<io::AcousticCacheDirectory> acoustic_cache_;  // null: reuse off
   mutable std::mutex mutex_;
-  std::condition_variable changed_;    // any job changed (watchers)
   std::condition_variable work_;       // a job was queued, or stop (workers)
   std::map<std::string, LiveJob> live_;
   std::deque<std::string> recently_finished_;
@@ -122,6 +134,7 @@ class JobManager {
   bool draining_ = false;
   bool stop_workers_ = false;
   std::vector<std::thread> workers_;
+  std::shared_ptr<JobSubscriptions> subscriptions_ = JobSubscriptions::create();
 };
 
 }  // namespace sonodem::service
