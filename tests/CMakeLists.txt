@@ -22,6 +22,11 @@ target_compile_definitions(sonodem_regression_tests PRIVATE
   SONODEM_REGRESSION_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression/data")
 gtest_discover_tests(sonodem_regression_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# The solver's layering on its #include lines (tests/layering/check_layering.py
+# says which folder may include which).
+add_test(NAME Layering.SolverIncludesOnlyWhatLiesBelow
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.py ${CMAKE_SOURCE_DIR}/solver)
+
 if(SONODEM_SOLVER_ONLY)
   return()  # everything below needs the service side (protobuf, HDF5, SQLite, gRPC)
 endif()

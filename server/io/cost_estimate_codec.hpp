@@ -1,4 +1,4 @@
-// The solver's cost estimate (solver/scene/cost_estimate.hpp) as the API's
+// The solver's cost estimate (solver/plan/cost_estimate.hpp) as the API's
 // message, for SubmitJob's response.
 #pragma once
 

@@ -4,7 +4,7 @@
 // benchmarked alone.
 //
 // Member initialisers are the defaults. A value that depends on other fields
-// is NaN here and is resolved by resolve_defaults() (scene/defaults.hpp).
+// is NaN here and is resolved by resolve_defaults() (plan/validation.hpp).
 #pragma once
 
 #include <cstdint>
@@ -77,7 +77,9 @@ struct PressureDrive {
   double static_pressure_pa = 0.0;
 };
 
-// Effect keywords; the valid ones are listed in scene/effects.hpp.
+// Effect keywords as the user wrote them; plan/effect_registry.cpp lists
+// the valid ones, and plan_effects() resolves them (nothing past it reads
+// these strings but the result's /parameters/effects).
 struct Effects {
   std::string bubbles = "rayleigh_plesset";
   std::string acoustic = "off";

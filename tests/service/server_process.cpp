@@ -13,7 +13,7 @@
 #include "io/example_scenes.hpp"
 #include "io/scene_codec.hpp"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 namespace {
 
 std::filesystem::path fresh_dir() {
@@ -158,4 +158,4 @@ int run_command(const std::string& command, std::string* out) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support

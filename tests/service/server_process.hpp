@@ -15,7 +15,7 @@
 #include "sonodem/v1/job_service.grpc.pb.h"
 #include "sonodem/v1/job_service.pb.h"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 
 class ServerProcess {
  public:
@@ -65,6 +65,6 @@ bool is_terminal(v1::JobState s);
 // Runs a command, capturing stdout; returns the exit code.
 int run_command(const std::string& command, std::string* out = nullptr);
 
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support
 
 #include "service/server_process_inl.hpp"

@@ -2,7 +2,7 @@
 
 #include <thread>
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 
 template <class Pred>
 v1::Job wait_for_job(v1::SimulationService::Stub& stub, const std::string& id, Pred predicate,
@@ -16,4 +16,4 @@ v1::Job wait_for_job(v1::SimulationService::Stub& stub, const std::string& id, P
   return job;
 }
 
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support

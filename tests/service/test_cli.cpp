@@ -15,7 +15,7 @@
 #include "service/server_process.hpp"
 #include "support/temp_dir.hpp"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 namespace {
 
 const std::string kCli = SONODEM_CLI_BIN;
@@ -144,4 +144,4 @@ TEST(Cli, SubmitWaitStatusResultsDownloadPlotAgainstServer) {
 }
 
 }  // namespace
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support

@@ -8,7 +8,7 @@
 #include "io/scene_codec.hpp"
 #include "service/server_process.hpp"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 namespace {
 
 v1::SubmitJobResponse validate(v1::SimulationService::Stub& stub, const v1::Scene& scene,
@@ -85,4 +85,4 @@ TEST(CostEstimate, ASweepCostsItsChildrenAndABubbleAloneCostsNoDem) {
 }
 
 }  // namespace
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support

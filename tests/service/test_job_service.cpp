@@ -14,7 +14,7 @@
 #include "io/scene_codec.hpp"
 #include "service/server_process.hpp"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 namespace {
 
 using namespace std::chrono_literals;
@@ -541,4 +541,4 @@ TEST(JobService, ReflectionListsTheService) {
 }
 
 }  // namespace
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support

@@ -9,7 +9,7 @@
 #include "io/scene_codec.hpp"
 #include "service/server_process.hpp"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 namespace {
 
 const char* kCoupled = R"({
@@ -111,4 +111,4 @@ TEST(JobTrace, BadReferencesAreRefusedNamingTheField) {
 }
 
 }  // namespace
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support

@@ -17,7 +17,7 @@
 #include "service/server_process.hpp"
 #include "support/temp_dir.hpp"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 namespace {
 
 const std::string kCli = SONODEM_CLI_BIN;
@@ -90,4 +90,4 @@ TEST(PaperEndToEnd, SubmitWatchFetchPlotAndReuseTheAcousticsForAnotherGamma) {
 }
 
 }  // namespace
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support

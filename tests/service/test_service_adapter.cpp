@@ -20,7 +20,7 @@
 #include "service/simulation_service.hpp"
 #include "support/temp_dir.hpp"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 namespace {
 
 using namespace std::chrono_literals;
@@ -581,4 +581,4 @@ TEST_F(ServiceAdapter, DownloadSendsTheResultFileInChunksAndRefusesOversizedChun
 }
 
 }  // namespace
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support

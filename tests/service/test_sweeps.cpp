@@ -14,7 +14,7 @@
 #include "service/server_process.hpp"
 #include "support/temp_dir.hpp"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 namespace {
 
 using namespace std::chrono_literals;
@@ -394,4 +394,4 @@ TEST(Sweeps, CliSubmitSweepWaitsForTheParentAndEmbeddedRunRefuses) {
 }
 
 }  // namespace
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support

@@ -18,7 +18,7 @@
 #include "io/scene_codec.hpp"
 #include "service/server_process.hpp"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 namespace {
 
 using namespace std::chrono_literals;
@@ -143,4 +143,4 @@ TEST(UnstableJob, FailsWithTheReasonAndSimTimeAndKeepsItsPartialResults) {
 }
 
 }  // namespace
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support
