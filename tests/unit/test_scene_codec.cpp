@@ -1,0 +1,113 @@
+// The scene codec (io/scene_codec.hpp) alone: JSON <-> proto <-> the
+// solver's Scene, for every example scene, and the refusals of a scene file
+// that is not the Scene message (an unknown field, a wrong type).
+//
+// A file writes only some fields and scene_to_proto() writes every one, so
+// the file's own text does not come back. What must hold: every field the
+// file sets has the same value after JSON -> proto -> Scene -> proto, and
+// the explicit form is a fixed point (its JSON, read back and converted
+// again, gives the same JSON and the same message).
+#include <gtest/gtest.h>
+#include <google/protobuf/util/field_comparator.h>
+#include <google/protobuf/util/message_differencer.h>
+
+#include <string>
+
+#include "io/example_scenes.hpp"
+#include "io/scene_codec.hpp"
+
+namespace sonodem {
+namespace {
+
+using google::protobuf::util::DefaultFieldComparator;
+using google::protobuf::util::MessageDifferencer;
+
+// Equal messages, with NaN equal to NaN (an unresolved derived default,
+// such as bubbles.initial_radius_m, is written as NaN). `partial`: only the
+// fields `expected` sets are compared. Returns the differences, empty if none.
+std::string differences(const v1::Scene& expected, const v1::Scene& actual, bool partial) {
+  DefaultFieldComparator comparator;
+  comparator.set_treat_nan_as_equal(true);
+  MessageDifferencer differencer;
+  differencer.set_field_comparator(&comparator);
+  if (partial) differencer.set_scope(MessageDifferencer::PARTIAL);
+  std::string report;
+  differencer.ReportDifferencesToString(&report);
+  if (differencer.Compare(expected, actual)) return "";
+  return report.empty() ? "(differ)" : report;
+}
+
+// The message of the SceneFormatError parse_scene_json() throws, or "" if
+// it accepts the text.
+std::string format_error(const std::string& json) {
+  try {
+    io::parse_scene_json(json);
+  } catch (const io::SceneFormatError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SceneCodec, EveryExampleSceneSurvivesJsonProtoSceneProtoJson) {
+  ASSERT_FALSE(io::example_scenes().empty());
+  for (const io::ExampleScene& example : io::example_scenes()) {
+    SCOPED_TRACE(example.name);
+    const v1::Scene file = io::parse_scene_json(example.json);
+    const v1::Scene first = io::scene_to_proto(io::scene_from_proto(file));
+    // Everything the file says is kept, value for value.
+    EXPECT_EQ(differences(file, first, /*partial=*/true), "");
+    EXPECT_EQ(first.name(), example.name);
+    // The explicit form is a fixed point of JSON -> proto -> Scene -> proto -> JSON.
+    const std::string json = io::scene_to_json(first);
+    const v1::Scene read_back = io::parse_scene_json(json);
+    EXPECT_EQ(differences(first, read_back, /*partial=*/false), "");
+    const v1::Scene second = io::scene_to_proto(io::scene_from_proto(read_back));
+    EXPECT_EQ(differences(first, second, /*partial=*/false), "");
+    EXPECT_EQ(io::scene_to_json(second), json);
+  }
+}
+
+TEST(SceneCodec, EveryExampleScenePreparesToAFixedPoint) {
+  // The validated scene, submitted again, is the same scene: the same
+  // canonical JSON, nothing refused.
+  for (const io::ExampleScene& example : io::example_scenes()) {
+    SCOPED_TRACE(example.name);
+    const io::PreparedScene once = io::prepare(io::parse_scene_json(example.json));
+    ASSERT_TRUE(once.violations.empty()) << io::describe(once.violations);
+    const io::PreparedScene twice = io::prepare(io::parse_scene_json(io::scene_to_json(once.validated)));
+    ASSERT_TRUE(twice.violations.empty()) << io::describe(twice.violations);
+    EXPECT_EQ(twice.canonical_json, once.canonical_json);
+    EXPECT_EQ(differences(once.validated, twice.validated, /*partial=*/false), "");
+  }
+}
+
+TEST(SceneCodec, FieldsTheMessageLeavesOutKeepTheSolverDefaults) {
+  EXPECT_EQ(io::scene_to_json(io::scene_to_proto(io::scene_from_proto(v1::Scene{}))),
+            io::scene_to_json(io::scene_to_proto(Scene{})));
+}
+
+TEST(SceneCodec, AnUnknownFieldIsRefusedNamingIt) {
+  const std::string error = format_error(R"({"end_time_s": 1e-4, "numerics": {"bubble": {"max_stpe_s": 1e-7}}})");
+  ASSERT_FALSE(error.empty()) << "an unknown field was accepted";
+  EXPECT_NE(error.find("max_stpe_s"), std::string::npos) << error;
+  // The same field spelled right is accepted.
+  EXPECT_EQ(format_error(R"({"end_time_s": 1e-4, "numerics": {"bubble": {"max_step_s": 1e-7}}})"), "");
+}
+
+TEST(SceneCodec, AWrongTypeIsRefusedNamingTheField) {
+  struct Case {
+    const char* json;
+    const char* field;
+  };
+  for (const Case& c : {Case{R"({"end_time_s": "soon"})", "end_time_s"},
+                        Case{R"({"end_time_s": 1e-4, "melt": {"density_kg_m3": [2375]}})", "density_kg_m3"},
+                        Case{R"({"end_time_s": 1e-4, "clusters": {"particle_count": 5.5}})", "particle_count"}}) {
+    SCOPED_TRACE(c.json);
+    const std::string error = format_error(c.json);
+    ASSERT_FALSE(error.empty()) << "a wrong type was accepted";
+    EXPECT_NE(error.find(c.field), std::string::npos) << error;
+  }
+}
+
+}  // namespace
+}  // namespace sonodem
