@@ -221,7 +221,9 @@ TEST(HardCasesDem, ContactTogglingEveryStepKeepsTheLawsFiniteAndConsistent) {
       const d::NormalResult h = d::HertzNormal::evaluate(pair, delta, hertz);
       ASSERT_TRUE(std::isfinite(h.force_n)) << pattern.label << " " << k;
       ASSERT_GE(h.force_n, 0.0) << pattern.label << " " << k;
-      if (delta <= 0) ASSERT_EQ(h.force_n, 0.0) << pattern.label << " " << k;
+      if (delta <= 0) {
+        ASSERT_EQ(h.force_n, 0.0) << pattern.label << " " << k;
+      }
     }
     std::printf("  %s: JKR contact formed %d and broke %d times, max |T| %.3g N\n", pattern.label, formed, broken,
                 t_max);
