@@ -40,7 +40,9 @@ struct JobOutcome {
   }
 };
 
-// Runs `prepared` (which must have no violations) into a new result file
+// Runs `prepared` (which must have no violations: from io::prepare at
+// admission, or io::restore_prepared of a stored canonical scene) as it is,
+// without preparing or validating it again, into a new result file
 // at `result_file`, with the stop flag, progress callback and threads of
 // `control`. With a cache, a stored acoustic stage for the same acoustic
 // inputs is replayed and a computed one stored. Never throws: every failure

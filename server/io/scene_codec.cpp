@@ -3,12 +3,16 @@
 #include <fmt/format.h>
 #include <google/protobuf/util/json_util.h>
 
+#include <atomic>
 #include <cmath>
 
 #include "plan/validation.hpp"
 
 namespace sonodem::io {
 namespace {
+
+std::atomic<std::uint64_t> json_parses{0};
+std::atomic<std::uint64_t> preparations{0};
 
 // Copies an optional proto scalar onto a solver field only when the
 // message has it, so unset fields keep the solver's default.
@@ -28,6 +32,7 @@ v1::Vector3 to_proto(const Vec3& v) {
 }  // namespace
 
 v1::Scene parse_scene_json(const std::string& json) {
+  json_parses.fetch_add(1, std::memory_order_relaxed);
   v1::Scene scene;
   google::protobuf::util::JsonParseOptions options;
   options.ignore_unknown_fields = false;  // a typo must not pass silently
@@ -331,11 +336,20 @@ v1::Scene scene_to_proto(const Scene& s) {
   return p;
 }
 
+namespace {
+
+FieldViolation unresolved_job_trace() {
+  return {"pulse.job_trace", "unresolved", "a table (resolved from the named job's results)",
+          "the server, or `sonodem run` for a result_file, reads the trace before validation"};
+}
+
+}  // namespace
+
 PreparedScene prepare(const v1::Scene& scene) {
+  preparations.fetch_add(1, std::memory_order_relaxed);
   PreparedScene out;
   if (scene.pulse().signal_case() == v1::Pulse::kJobTrace) {
-    out.violations.push_back({"pulse.job_trace", "unresolved", "a table (resolved from the named job's results)",
-                              "the server, or `sonodem run` for a result_file, reads the trace before validation"});
+    out.violations.push_back(unresolved_job_trace());
     return out;
   }
   out.resolved = scene_from_proto(scene);
@@ -347,6 +361,22 @@ PreparedScene prepare(const v1::Scene& scene) {
     out.canonical_json = scene_to_json(out.validated, /*pretty=*/false);
   }
   return out;
+}
+
+PreparedScene restore_prepared(const v1::Scene& validated, std::string canonical_json) {
+  PreparedScene out;
+  if (validated.pulse().signal_case() == v1::Pulse::kJobTrace) {
+    out.violations.push_back(unresolved_job_trace());
+    return out;
+  }
+  out.resolved = scene_from_proto(validated);
+  out.validated = validated;
+  out.canonical_json = std::move(canonical_json);
+  return out;
+}
+
+CodecCounts codec_counts() {
+  return {json_parses.load(std::memory_order_relaxed), preparations.load(std::memory_order_relaxed)};
 }
 
 v1::FieldViolation to_proto(const FieldViolation& v) {

@@ -4,6 +4,7 @@
 // protobuf.
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -32,8 +33,10 @@ Scene scene_from_proto(const v1::Scene& scene);
 // Solver struct -> proto with every field explicit (the validated scene).
 v1::Scene scene_to_proto(const Scene& scene);
 
-// The whole path: parse, resolve defaults, validate. On success `resolved`
-// holds the runnable scene; the violations are empty.
+// The whole path: resolve defaults, validate, canonicalise. On success
+// `resolved` holds the runnable scene; the violations are empty. This is
+// admission (SubmitJob, `sonodem run`, `sonodem validate`, each sweep
+// child): the one place a scene is validated before it is stored or run.
 struct PreparedScene {
   Scene resolved;
   v1::Scene validated;          // resolved, as a message with every default explicit
@@ -41,6 +44,26 @@ struct PreparedScene {
   FieldViolations violations;
 };
 PreparedScene prepare(const v1::Scene& scene);
+
+// A scene prepare() accepted earlier, read back: a job's stored canonical
+// scene (`validated` of a PreparedScene, every default explicit). Only the
+// field copy into the solver's struct: no default is resolved and nothing
+// is validated again, since the scene is exactly what admission validated
+// (prepare() of a canonical scene changes nothing: tests/unit/
+// test_canonical_scene.cpp). A message that is not canonical is not caught
+// here in full: run_simulation's own check refuses an invalid scene (a
+// store row changed outside the server), and this refuses the one thing
+// no canonical scene has, an unresolved pulse.job_trace.
+PreparedScene restore_prepared(const v1::Scene& validated, std::string canonical_json = {});
+
+// Process-wide counts of parse_scene_json() and prepare() calls since the
+// start: a diagnostic for tests that check a path neither parses a stored
+// scene nor prepares it again (relaxed atomics, no lock).
+struct CodecCounts {
+  std::uint64_t json_parses = 0;
+  std::uint64_t preparations = 0;
+};
+CodecCounts codec_counts();
 
 v1::FieldViolation to_proto(const FieldViolation& violation);
 // One line per violation: "field = value: valid range (description)".
