@@ -63,7 +63,8 @@ bool is_terminal(v1::JobState s) {
 
 JobManager::JobManager(ManagerOptions options)
     : options_(std::move(options)),
-      store_((std::filesystem::create_directories(options_.data_dir), options_.data_dir / "jobs.sqlite")) {
+      store_((std::filesystem::create_directories(options_.data_dir), options_.data_dir / "jobs.sqlite")),
+      scene_cache_(options_.scene_cache_bytes) {
   if (options_.acoustic_cache_bytes > 0) {
     acoustic_cache_ = std::make_unique<io::AcousticCacheDirectory>(options_.data_dir / "acoustic-cache",
                                                                    options_.acoustic_cache_bytes);
@@ -136,6 +137,10 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
                        {*problem});
   }
   if (io::has_sweep(request.scene(), request.sweep())) return submit_sweep(request);
+  // Admission: the one validation of this scene. What is stored is its
+  // canonical form (every default explicit), and the parsed copy goes to
+  // the scene cache, so neither GetJob nor the worker parses or prepares
+  // it again.
   io::PreparedScene prepared = io::prepare(request.scene());
   if (!prepared.violations.empty()) {
     throw ServiceError(ErrorCode::kInvalidArgument,
@@ -161,6 +166,9 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
     auto inserted = store_.insert_queued({request.scene().name(), request.request_id(),
                                           prepared.canonical_json, now_ms()});
     if (inserted.inserted) {
+      // Before a worker can claim it (notified below); a worker that claims
+      // it sooner, or another process's, parses the row once instead.
+      scene_cache_.put(inserted.job.id, prepared.canonical_json, prepared.validated);
       {
         std::lock_guard lock(mutex_);
         ++work_epoch_;
@@ -176,6 +184,7 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
                        fmt::format("request_id '{}' was used for job {} with a different scene",
                                    request.request_id(), existing->id));
   }
+  scene_cache_.put(existing->id, prepared.canonical_json, prepared.validated);  // the same text: the same scene
   response.set_deduplicated(true);
   *response.mutable_job() = to_job(*existing, true);
   return response;
@@ -223,6 +232,11 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
     }
     auto inserted = store_.insert_sweep({request.scene().name(), request.request_id(), parent_json, now}, children);
     if (inserted.inserted) {
+      scene_cache_.put(inserted.parent.id, parent_json, parent_scene);
+      for (std::size_t k = 0; k < inserted.children.size() && k < plan.children.size(); ++k) {
+        scene_cache_.put(inserted.children[k].id, plan.children[k].prepared.canonical_json,
+                         plan.children[k].prepared.validated);
+      }
       {
         std::lock_guard lock(mutex_);
         ++work_epoch_;
@@ -238,6 +252,7 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
                        fmt::format("request_id '{}' was used for job {} with a different scene or sweep",
                                    request.request_id(), existing->id));
   }
+  scene_cache_.put(existing->id, parent_json, parent_scene);
   response.set_deduplicated(true);
   *response.mutable_job() = to_job(*existing, true);
   return response;
@@ -478,16 +493,28 @@ void JobManager::run_job(const store::JobRecord& record) {
   publish_change(record);  // claimed: RUNNING, and a sweep parent follows
   control->on_progress = [this, id](const ProgressSample& s) { on_progress(id, s); };
 
-  // The stored scene was validated at submit; only a changed validator
-  // makes it fail here.
+  // The stored scene is the canonical one admission validated: it is read
+  // back (from the scene cache, or parsed once from the row), not prepared
+  // or validated again. A row that does not decode fails this job alone
+  // with the reason; one that decodes to an invalid scene (changed outside
+  // the server) is refused by run_simulation's own check, which execute_job
+  // reports as this job's failure too.
+  bool unreadable_row = false;
   const io::JobOutcome outcome = [&] {
-    io::PreparedScene prepared;
-    try {
-      prepared = io::prepare(io::parse_scene_json(record.scene_json));
-    } catch (const std::exception& e) {
-      return io::JobOutcome::failed(e.what());
+    const SceneCache::Entry stored = scene_cache_.get(record.id, record.scene_json);
+    if (!stored.scene) {
+      unreadable_row = true;
+      return io::JobOutcome::failed(fmt::format(
+          "the stored scene of {} could not be decoded (the job store row is damaged or was changed "
+          "outside the server), so it was not run: {}",
+          id, stored.error));
     }
-    if (!prepared.violations.empty()) return io::JobOutcome::failed(io::describe(prepared.violations));
+    const io::PreparedScene prepared = io::restore_prepared(*stored.scene);
+    if (!prepared.violations.empty()) {
+      unreadable_row = true;
+      return io::JobOutcome::failed(fmt::format("the stored scene of {} is not a runnable scene: {}", id,
+                                                io::describe(prepared.violations)));
+    }
     return io::execute_job(prepared, options_.data_dir / record.result_file, *control, acoustic_cache_.get());
   }();
 
@@ -517,7 +544,7 @@ void JobManager::run_job(const store::JobRecord& record) {
       break;
     case io::JobOutcome::Ending::kError:
       final_state = JobState::kFailed;
-      end.error_blob = error_blob(ErrorCode::kInternal, outcome.error);
+      end.error_blob = error_blob(unreadable_row ? ErrorCode::kDataLoss : ErrorCode::kInternal, outcome.error);
       break;
   }
 
@@ -642,10 +669,12 @@ void JobManager::drain(std::chrono::milliseconds timeout) {
 // ---- conversion --------------------------------------------------------
 
 void JobManager::fill_sweep(v1::Job& job, const store::JobRecord& r, bool with_table) {
-  // The sweep is part of the parent's stored scene.
-  try {
-    *job.mutable_sweep() = with_table && job.has_scene() ? job.scene().sweep() : io::parse_scene_json(r.scene_json).sweep();
-  } catch (const std::exception&) {
+  // The sweep is part of the parent's stored scene (from the scene cache:
+  // a parent is read at every change of any of its children).
+  if (with_table && job.has_scene()) {
+    *job.mutable_sweep() = job.scene().sweep();
+  } else if (const auto stored = scene_cache_.get(r.id, r.scene_json); stored.scene) {
+    *job.mutable_sweep() = stored.scene->sweep();
   }
   const auto children = store_.children(r.id);
   std::vector<v1::SweepRow> rows;
@@ -729,12 +758,10 @@ v1::Job JobManager::to_job(const store::JobRecord& r, bool with_scene, bool live
     }
   }
   if (with_scene) {
-    try {
-      *job.mutable_scene() = io::parse_scene_json(r.scene_json);
-    } catch (const std::exception&) {
-      // Stored by this server, so parseable; a failure leaves the scene out
-      // rather than failing the whole call.
-    }
+    // The parsed canonical scene, not a parse per call. A row whose scene
+    // does not decode leaves the scene out rather than failing the whole
+    // call (a worker fails such a job with the reason).
+    if (const auto stored = scene_cache_.get(r.id, r.scene_json); stored.scene) *job.mutable_scene() = *stored.scene;
   }
   if (!r.parent_job_id.empty()) {
     job.set_parent_job_id(r.parent_job_id);

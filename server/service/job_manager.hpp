@@ -30,6 +30,7 @@
 #include "io/acoustic_cache.hpp"
 #include "service/job_backend.hpp"
 #include "service/job_subscriptions.hpp"
+#include "service/scene_cache.hpp"
 #include "service/service_error.hpp"
 #include "service/subscription.hpp"
 #include "sonodem/v1/job_service.pb.h"
@@ -47,6 +48,9 @@ struct ManagerOptions {
   // Acoustic-stage records kept in data_dir/acoustic-cache for reuse by
   // later jobs with the same acoustic inputs; 0 switches reuse off.
   std::uintmax_t acoustic_cache_bytes = std::uintmax_t{4} << 30;
+  // The jobs' parsed canonical scenes kept in memory (service/scene_cache.hpp),
+  // so reading a job never parses its stored JSON again.
+  std::size_t scene_cache_bytes = std::size_t{64} << 20;
 };
 
 class JobManager final : public JobBackend {
@@ -85,6 +89,10 @@ class JobManager final : public JobBackend {
   bool draining() const;
 
   std::size_t running_count();
+
+  // The parsed scenes behind GetJob and the workers (for tests: its
+  // parses() count the stored scenes this manager had to parse).
+  const SceneCache& scene_cache() const { return scene_cache_; }
 
  private:
   // A job a worker is running (or just finished), held in memory for watchers.
@@ -125,6 +133,7 @@ class JobManager final : public JobBackend {
 
   ManagerOptions options_;
   store::JobStore store_;
+  SceneCache scene_cache_;
   std::unique_ptr<io::AcousticCacheDirectory> acoustic_cache_;  // null: reuse off
   mutable std::mutex mutex_;
   std::condition_variable work_;       // a job was queued, or stop (workers)

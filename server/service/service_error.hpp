@@ -21,6 +21,7 @@ enum class ErrorCode : int {
   kAborted = 10,
   kInternal = 13,
   kUnavailable = 14,
+  kDataLoss = 15,  // a stored row that cannot be read back (its scene does not decode)
 };
 
 class ServiceError : public std::runtime_error {

@@ -50,7 +50,7 @@ struct JobRecord {
   std::int64_t revision = 0;    // +1 on every change (state or progress)
   std::string request_id;       // may be empty
   std::string name;
-  std::string scene_json;       // the validated scene, canonical JSON
+  std::string scene_json;       // the validated scene, canonical JSON; never changed after the insert
   std::int64_t create_time_ms = 0;  // unix ms; 0 = not set
   std::int64_t start_time_ms = 0;
   std::int64_t end_time_ms = 0;

@@ -1,21 +1,32 @@
 // A scene is validated once, at admission, stored in its canonical form and
 // read back without being prepared again: the canonical form is a fixed
 // point of prepare() (so skipping it loses nothing), restoring it gives the
-// solver the scene that was validated, and the scene cache answers a row
-// only for the exact text it was made from.
+// solver the scene that was validated, the scene cache answers a row only
+// for the exact text it was made from, and the job manager (in this
+// process, with its workers) neither parses a stored scene nor prepares it
+// again for GetJob, ListJobs, WatchJob or the run, while a row that does
+// not decode fails its own job with the reason and nothing else.
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+
 #include "io/example_scenes.hpp"
+#include "io/hdf5_result_reader.hpp"
 #include "io/scene_codec.hpp"
 #include "io/sweep.hpp"
 #include "plan/validation.hpp"
+#include "service/job_manager.hpp"
 #include "service/scene_cache.hpp"
+#include "store/job_store.hpp"
+#include "support/temp_dir.hpp"
 
 namespace sonodem {
 namespace {
 
 using google::protobuf::util::MessageDifferencer;
+using namespace std::chrono_literals;
 
 v1::Scene example(const std::string& name) { return io::parse_scene_json(io::find_example_scene(name)->json); }
 
@@ -150,6 +161,170 @@ TEST(SceneCache, TheByteBudgetEvictsTheLeastRecentlyUsed) {
   EXPECT_EQ(cache.parses(), 0u);
   cache.get("job-000002", admitted.canonical_json);  // evicted: parsed once more
   EXPECT_EQ(cache.parses(), 1u);
+}
+
+// ---- the job manager ---------------------------------------------------
+
+service::ManagerOptions options_in(const std::filesystem::path& dir) {
+  service::ManagerOptions o;
+  o.data_dir = dir;
+  o.workers = 1;
+  o.acoustic_cache_bytes = 0;
+  return o;
+}
+
+v1::Job wait_until_ended(service::JobManager& manager, const std::string& id) {
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  v1::Job job = manager.get(id);
+  while (!store::is_terminal(static_cast<store::JobState>(job.state())) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(20ms);
+    job = manager.get(id);
+  }
+  return job;
+}
+
+v1::SubmitJobResponse submit(service::JobManager& manager, const v1::Scene& scene, const v1::Sweep& sweep = {}) {
+  v1::SubmitJobRequest request;
+  *request.mutable_scene() = scene;
+  *request.mutable_sweep() = sweep;
+  return manager.submit(request);
+}
+
+TEST(JobManagerScenes, AJobIsPreparedOnceAtSubmitAndNeverParsedAfter) {
+  test_support::TempDir dir("sonodem-canonical");
+  const v1::Scene scene = short_bubble();
+  service::JobManager manager(options_in(dir.path));
+  manager.start();
+
+  const auto before = io::codec_counts();
+  const v1::SubmitJobResponse response = submit(manager, scene);
+  const std::string id = response.job().id();
+  EXPECT_EQ(io::codec_counts().preparations, before.preparations + 1);
+  // SubmitJob's reply carries the stored scene: the validated one.
+  EXPECT_TRUE(MessageDifferencer::Equals(response.job().scene(), response.validated_scene()))
+      << differences(response.job().scene(), response.validated_scene());
+
+  const v1::Job done = wait_until_ended(manager, id);
+  ASSERT_EQ(done.state(), v1::SUCCEEDED) << done.error().message();
+  for (int i = 0; i < 3; ++i) {
+    const v1::Job job = manager.get(id);
+    EXPECT_TRUE(MessageDifferencer::Equals(job.scene(), response.validated_scene()))
+        << differences(job.scene(), response.validated_scene());
+  }
+  manager.list({});
+  v1::JobEvent event;
+  manager.subscribe(id, 0, [&](const v1::JobEvent& e) { event = e; });
+  EXPECT_EQ(event.job().state(), v1::SUCCEEDED);
+
+  // The worker ran the admitted scene as it was, and nothing parsed the
+  // stored text or prepared the scene again: not the run, not GetJob,
+  // ListJobs or WatchJob.
+  const auto after = io::codec_counts();
+  EXPECT_EQ(after.preparations, before.preparations + 1);
+  EXPECT_EQ(after.json_parses, before.json_parses);
+  EXPECT_EQ(manager.scene_cache().parses(), 0u);
+
+  // The result file carries that scene too.
+  const v1::Scene in_file = io::parse_scene_json(io::Hdf5ResultReader(dir.path / done.result_file()).scene_json());
+  EXPECT_TRUE(MessageDifferencer::Equals(in_file, response.validated_scene()))
+      << differences(in_file, response.validated_scene());
+}
+
+TEST(JobManagerScenes, ASweepIsPreparedOnceAtSubmitAndItsParentReadWithoutAParse) {
+  test_support::TempDir dir("sonodem-canonical");
+  v1::Sweep sweep;
+  auto* p = sweep.add_parameters();
+  p->set_field("drive.harmonic.amplitude_pa");
+  p->add_values(1e5);
+  p->add_values(1.5e5);
+  service::JobManager manager(options_in(dir.path));
+  manager.start();
+
+  const auto before = io::codec_counts();
+  const v1::SubmitJobResponse response = submit(manager, short_bubble(), sweep);
+  const auto admitted = io::codec_counts();
+  const std::string parent = response.job().id();
+  ASSERT_EQ(response.job().child_job_ids_size(), 2);
+  // The base scene and each child, once each.
+  EXPECT_EQ(admitted.preparations, before.preparations + 3);
+
+  const v1::Job done = wait_until_ended(manager, parent);
+  ASSERT_EQ(done.state(), v1::SUCCEEDED) << done.error().message();
+  EXPECT_EQ(done.sweep().parameters_size(), 1);
+  EXPECT_EQ(done.sweep_summary().rows_size(), 2);
+  const v1::ListJobsResponse listed = manager.list({});
+  for (const auto& row : listed.jobs()) {
+    if (row.id() == parent) EXPECT_EQ(row.sweep().parameters_size(), 1);  // from the parent's stored scene
+  }
+  for (const auto& child : done.child_job_ids()) {
+    const v1::Job job = manager.get(child);
+    EXPECT_EQ(job.state(), v1::SUCCEEDED);
+    ASSERT_EQ(job.sweep_point_size(), 1);
+    EXPECT_EQ(job.scene().drive().harmonic().amplitude_pa(), job.sweep_point(0).value());
+  }
+  const auto after = io::codec_counts();
+  EXPECT_EQ(after.preparations, admitted.preparations);
+  EXPECT_EQ(after.json_parses, admitted.json_parses);
+  EXPECT_EQ(manager.scene_cache().parses(), 0u);
+}
+
+TEST(JobManagerScenes, AReopenedStoreKeepsItsJobsReadableParsingEachSceneOnce) {
+  test_support::TempDir dir("sonodem-canonical");
+  v1::SubmitJobResponse response;
+  {
+    service::JobManager manager(options_in(dir.path));
+    manager.start();
+    response = submit(manager, short_bubble());
+    ASSERT_EQ(wait_until_ended(manager, response.job().id()).state(), v1::SUCCEEDED);
+  }
+  // A new process over the same store (no workers: nothing to run).
+  service::JobManager reopened(options_in(dir.path));
+  const auto before = io::codec_counts();
+  for (int i = 0; i < 3; ++i) {
+    const v1::Job job = reopened.get(response.job().id());
+    EXPECT_EQ(job.state(), v1::SUCCEEDED);
+    EXPECT_TRUE(MessageDifferencer::Equals(job.scene(), response.validated_scene()))
+        << differences(job.scene(), response.validated_scene());
+  }
+  EXPECT_EQ(reopened.scene_cache().parses(), 1u);
+  EXPECT_EQ(io::codec_counts().json_parses, before.json_parses + 1);
+  EXPECT_EQ(io::codec_counts().preparations, before.preparations);
+}
+
+TEST(JobManagerScenes, AStoredSceneThatDoesNotDecodeFailsItsJobAloneWithTheReason) {
+  test_support::TempDir dir("sonodem-canonical");
+  const io::PreparedScene good = io::prepare(short_bubble());
+  ASSERT_TRUE(good.violations.empty());
+  v1::Scene invalid = good.validated;  // decodes, but is no valid scene
+  invalid.mutable_melt()->set_density_kg_m3(-5);
+  std::string corrupt_id, invalid_id, good_id;
+  {
+    // Rows as a damaged or hand-edited store holds them, queued before
+    // the manager starts.
+    store::JobStore store(dir.path / "jobs.sqlite");
+    corrupt_id = store.insert_queued({"corrupt", "", R"({"end_time_s": 1e-4, "melt": {"density)", 1}).job.id;
+    invalid_id = store.insert_queued({"invalid", "", io::scene_to_json(invalid, false), 2}).job.id;
+    good_id = store.insert_queued({"good", "", good.canonical_json, 3}).job.id;
+  }
+  service::JobManager manager(options_in(dir.path));
+  manager.start();
+
+  const v1::Job corrupt = wait_until_ended(manager, corrupt_id);
+  EXPECT_EQ(corrupt.state(), v1::FAILED);
+  EXPECT_EQ(corrupt.error().code(), static_cast<int>(service::ErrorCode::kDataLoss));
+  EXPECT_NE(corrupt.error().message().find("could not be decoded"), std::string::npos) << corrupt.error().message();
+  EXPECT_NE(corrupt.error().message().find(corrupt_id), std::string::npos) << corrupt.error().message();
+  EXPECT_NE(corrupt.error().message().find("scene JSON"), std::string::npos) << corrupt.error().message();
+  EXPECT_FALSE(corrupt.has_scene());
+
+  const v1::Job refused = wait_until_ended(manager, invalid_id);
+  EXPECT_EQ(refused.state(), v1::FAILED);
+  EXPECT_NE(refused.error().message().find("melt.density_kg_m3"), std::string::npos) << refused.error().message();
+
+  EXPECT_EQ(wait_until_ended(manager, good_id).state(), v1::SUCCEEDED);
+  // And the manager goes on taking and running jobs.
+  const auto next = submit(manager, short_bubble());
+  EXPECT_EQ(wait_until_ended(manager, next.job().id()).state(), v1::SUCCEEDED);
 }
 
 }  // namespace
