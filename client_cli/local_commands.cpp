@@ -72,9 +72,8 @@ int cmd_scene_example(const GlobalOptions&, const std::string& name) {
 
 namespace {
 
-// Prepares a scene or explains, field by field, why it cannot run.
-io::PreparedScene prepare_or_throw(const v1::Scene& scene, const std::string& file) {
-  io::PreparedScene prepared = io::prepare(scene);
+// Explains, field by field, why a prepared scene cannot run.
+void throw_if_invalid(const io::PreparedScene& prepared, const std::string& file) {
   if (!prepared.violations.empty()) {
     throw CliError(kExitInvalidScene, fmt::format("{}: invalid scene, {} problem(s):\n  {}", file,
                                                   prepared.violations.size(),
@@ -85,6 +84,12 @@ io::PreparedScene prepare_or_throw(const v1::Scene& scene, const std::string& fi
                                                     return out;
                                                   }()));
   }
+}
+
+// Prepares a scene (its one validation) or explains why it cannot run.
+io::PreparedScene prepare_or_throw(const v1::Scene& scene, const std::string& file) {
+  io::PreparedScene prepared = io::prepare(scene);
+  throw_if_invalid(prepared, file);
   return prepared;
 }
 
@@ -119,7 +124,7 @@ int cmd_validate(const GlobalOptions& g, const std::string& file) {
                prepared.violations.empty() ? to_json(cost_of(prepared.resolved), false) : "null");
     return prepared.violations.empty() ? kExitOk : kExitInvalidScene;
   }
-  prepare_or_throw(scene, file);
+  throw_if_invalid(prepared, file);  // the scene prepared above, not prepared again
   fmt::print(stderr, "{}: valid.\n{}{}The scene with every default filled in:\n", file,
              describe_cost(estimate_cost(prepared.resolved, validate_threads())),
              describe_expected_errors(prepared.resolved));
@@ -135,6 +140,9 @@ int cmd_run(const GlobalOptions& g, const std::string& file, const std::string& 
   if (const auto problem = io::resolve_job_trace(scene, nullptr, /*allow_result_file=*/true)) {
     throw CliError(kExitInvalidScene, fmt::format("{}: invalid scene: {}", file, io::describe({*problem})));
   }
+  // Admission for the embedded run: the scene's one preparation and
+  // validation. execute_job runs this PreparedScene as it is; the solver's
+  // run_simulation keeps only its own precondition check.
   const io::PreparedScene prepared = prepare_or_throw(scene, file);
 
   // Opened here rather than in execute_job because the server shares one
