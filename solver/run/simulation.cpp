@@ -94,6 +94,23 @@ void merge_stage_report(const RunReport& stage, RunReport& into) {
 }  // namespace
 
 RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& control, const AcousticReuse& reuse) {
+  // The solver's own precondition check, kept on purpose although the
+  // server and `sonodem run` validate a scene once at admission and run it
+  // from its stored canonical form without validating it again:
+  // - Scene is a plain struct that cannot say it was validated (a flag in
+  //   it would also survive any later edit of its fields), and this entry
+  //   point is called directly by tests, benchmarks and the study, some
+  //   of which build scenes by hand; the contract (simulation.hpp) and
+  //   tests/physics/test_hard_cases.cpp rely on an invalid scene throwing
+  //   std::invalid_argument before any stage is built.
+  // - For the server it is the last line against a stored row that
+  //   decodes but is not a valid scene (changed outside the server): the
+  //   job fails with this message instead of reaching the stages.
+  // - It is cheap against any run: range checks over the fields and the
+  //   listed particles, probes and table points plus one effect plan, under
+  //   a microsecond for a single bubble or a DEM scene and about half a
+  //   millisecond with the acoustic stage (its stability limit), against a
+  //   run's seconds. It does not resolve defaults (the caller has).
   if (const FieldViolations problems = validate(scene); !problems.empty()) {
     const FieldViolation& first = problems.front();
     throw std::invalid_argument(fmt::format("invalid scene: {} = {} (valid: {}) and {} more",
