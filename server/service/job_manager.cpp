@@ -163,12 +163,11 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
                          fmt::format("the queue is full ({} jobs waiting); try again later",
                                      options_.max_queued));
     }
+    // Cached before the row exists, so no worker can claim it uncached.
+    scene_cache_.put(prepared.canonical_json, prepared.validated);
     auto inserted = store_.insert_queued({request.scene().name(), request.request_id(),
                                           prepared.canonical_json, now_ms()});
     if (inserted.inserted) {
-      // Before a worker can claim it (notified below); a worker that claims
-      // it sooner, or another process's, parses the row once instead.
-      scene_cache_.put(inserted.job.id, prepared.canonical_json, prepared.validated);
       {
         std::lock_guard lock(mutex_);
         ++work_epoch_;
@@ -184,7 +183,7 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
                        fmt::format("request_id '{}' was used for job {} with a different scene",
                                    request.request_id(), existing->id));
   }
-  scene_cache_.put(existing->id, prepared.canonical_json, prepared.validated);  // the same text: the same scene
+  scene_cache_.put(prepared.canonical_json, prepared.validated);  // the same text: the same scene
   response.set_deduplicated(true);
   *response.mutable_job() = to_job(*existing, true);
   return response;
@@ -230,13 +229,11 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
       for (const auto& v : child.point) *point.add_sweep_point() = v;
       children.push_back({{request.scene().name(), "", child.prepared.canonical_json, now}, point.SerializeAsString()});
     }
+    // Cached before the rows exist, so no worker can claim a child uncached.
+    scene_cache_.put(parent_json, parent_scene);
+    for (const auto& child : plan.children) scene_cache_.put(child.prepared.canonical_json, child.prepared.validated);
     auto inserted = store_.insert_sweep({request.scene().name(), request.request_id(), parent_json, now}, children);
     if (inserted.inserted) {
-      scene_cache_.put(inserted.parent.id, parent_json, parent_scene);
-      for (std::size_t k = 0; k < inserted.children.size() && k < plan.children.size(); ++k) {
-        scene_cache_.put(inserted.children[k].id, plan.children[k].prepared.canonical_json,
-                         plan.children[k].prepared.validated);
-      }
       {
         std::lock_guard lock(mutex_);
         ++work_epoch_;
@@ -252,7 +249,7 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
                        fmt::format("request_id '{}' was used for job {} with a different scene or sweep",
                                    request.request_id(), existing->id));
   }
-  scene_cache_.put(existing->id, parent_json, parent_scene);
+  scene_cache_.put(parent_json, parent_scene);
   response.set_deduplicated(true);
   *response.mutable_job() = to_job(*existing, true);
   return response;
@@ -501,7 +498,7 @@ void JobManager::run_job(const store::JobRecord& record) {
   // reports as this job's failure too.
   bool unreadable_row = false;
   const io::JobOutcome outcome = [&] {
-    const SceneCache::Entry stored = scene_cache_.get(record.id, record.scene_json);
+    const SceneCache::Entry stored = scene_cache_.get(record.scene_json);
     if (!stored.scene) {
       unreadable_row = true;
       return io::JobOutcome::failed(fmt::format(
@@ -673,7 +670,7 @@ void JobManager::fill_sweep(v1::Job& job, const store::JobRecord& r, bool with_t
   // a parent is read at every change of any of its children).
   if (with_table && job.has_scene()) {
     *job.mutable_sweep() = job.scene().sweep();
-  } else if (const auto stored = scene_cache_.get(r.id, r.scene_json); stored.scene) {
+  } else if (const auto stored = scene_cache_.get(r.scene_json); stored.scene) {
     *job.mutable_sweep() = stored.scene->sweep();
   }
   const auto children = store_.children(r.id);
@@ -761,7 +758,7 @@ v1::Job JobManager::to_job(const store::JobRecord& r, bool with_scene, bool live
     // The parsed canonical scene, not a parse per call. A row whose scene
     // does not decode leaves the scene out rather than failing the whole
     // call (a worker fails such a job with the reason).
-    if (const auto stored = scene_cache_.get(r.id, r.scene_json); stored.scene) *job.mutable_scene() = *stored.scene;
+    if (const auto stored = scene_cache_.get(r.scene_json); stored.scene) *job.mutable_scene() = *stored.scene;
   }
   if (!r.parent_job_id.empty()) {
     job.set_parent_job_id(r.parent_job_id);

@@ -9,9 +9,9 @@ namespace {
 
 // A rough size of an entry: its text, the parsed message and the map's and
 // list's nodes. Only the budget needs it, so rough is enough.
-std::size_t estimate_bytes(const std::string& job_id, const std::string& text, const SceneCache::Entry& entry) {
+std::size_t estimate_bytes(const std::string& text, const SceneCache::Entry& entry) {
   constexpr std::size_t kOverhead = 256;
-  std::size_t n = kOverhead + 2 * job_id.size() + text.size() + entry.error.size();
+  std::size_t n = kOverhead + text.size() + entry.error.size();
   if (entry.scene) n += entry.scene->SpaceUsedLong();
   return n;
 }
@@ -20,21 +20,21 @@ std::size_t estimate_bytes(const std::string& job_id, const std::string& text, c
 
 SceneCache::SceneCache(std::size_t byte_budget) : byte_budget_(byte_budget) {}
 
-void SceneCache::put(const std::string& job_id, const std::string& canonical_json, v1::Scene scene) {
+void SceneCache::put(const std::string& canonical_json, v1::Scene scene) {
   Entry entry{std::make_shared<const v1::Scene>(std::move(scene)), {}};
   std::lock_guard lock(mutex_);
-  insert_locked(job_id, canonical_json, std::move(entry));
+  insert_locked(canonical_json, std::move(entry));
 }
 
-SceneCache::Entry SceneCache::get(const std::string& job_id, const std::string& stored_json) {
+SceneCache::Entry SceneCache::get(const std::string& stored_json) {
   {
     std::lock_guard lock(mutex_);
-    if (auto it = slots_.find(job_id); it != slots_.end() && it->second.text == stored_json) {
+    if (auto it = slots_.find(stored_json); it != slots_.end()) {
       recency_.splice(recency_.begin(), recency_, it->second.recency);
       return it->second.entry;
     }
   }
-  // Parsed without the lock held; two readers of one new row may both
+  // Parsed without the lock held; two readers of one new text may both
   // parse it, and the second insert replaces the first with its equal.
   Entry entry;
   try {
@@ -44,27 +44,28 @@ SceneCache::Entry SceneCache::get(const std::string& job_id, const std::string& 
   }
   std::lock_guard lock(mutex_);
   ++parses_;
-  insert_locked(job_id, stored_json, entry);
+  insert_locked(stored_json, entry);
   return entry;
 }
 
-void SceneCache::insert_locked(const std::string& job_id, std::string text, Entry entry) {
-  const std::size_t bytes = estimate_bytes(job_id, text, entry);
-  if (auto it = slots_.find(job_id); it != slots_.end()) {
+void SceneCache::insert_locked(const std::string& text, Entry entry) {
+  const std::size_t bytes = estimate_bytes(text, entry);
+  if (auto it = slots_.find(text); it != slots_.end()) {
     bytes_ -= it->second.bytes;
     recency_.erase(it->second.recency);
     slots_.erase(it);
   }
   if (bytes > byte_budget_) return;  // larger than the whole budget: not kept
-  recency_.push_front(job_id);
-  slots_.emplace(job_id, Slot{std::move(text), std::move(entry), bytes, recency_.begin()});
+  const auto it = slots_.emplace(text, Slot{std::move(entry), bytes, {}}).first;
+  recency_.push_front(&it->first);  // map keys stay put while their node lives
+  it->second.recency = recency_.begin();
   bytes_ += bytes;
   evict_locked();
 }
 
 void SceneCache::evict_locked() {
   while (bytes_ > byte_budget_ && !recency_.empty()) {
-    const auto it = slots_.find(recency_.back());
+    const auto it = slots_.find(*recency_.back());
     bytes_ -= it->second.bytes;
     slots_.erase(it);
     recency_.pop_back();

@@ -9,21 +9,22 @@
 // readable as it was, and nothing is migrated. The JSON column remains the
 // one stored form (canonical text: what request_id deduplication compares).
 //
-// Why keyed by job id alone, checked against the stored text, and not by
-// id and revision: a job's scene never changes after its insert (no
-// statement updates scene_json) and ids are never reused, while the
-// revision moves with every progress sample, so a revision key would only
-// turn a running job's every revision into a miss and a parse. An entry
-// remembers the exact text it stands for and answers only a row that holds
-// that text byte for byte (a compare, not a parse), so a row changed
-// behind the server's back (another process, a hand edit, a corrupt page)
-// is never answered with a stale scene: it misses and is parsed afresh.
+// Why keyed by the stored text itself, not by job id and revision: the
+// canonical text is the scene's identity (equal text, equal scene; prepare()
+// prints it deterministically), and a job's text never changes after its
+// insert while its revision moves with every progress sample. So an entry
+// can be made before the row exists (no moment in which a worker claims a
+// job whose admission has not cached it yet), jobs with the same scene share
+// one entry, and a row changed behind the server's back (another process,
+// a hand edit, a damaged page) can never be answered with a stale scene: its
+// new text finds no entry, or the entry of exactly what it now says. A
+// lookup hashes and compares the text (a few kB), never parses it.
 //
 // Filled at admission with the validated scene itself (never parsed at
-// all); a row this process did not admit (after a restart, or queued by
+// all); a text this process did not admit (after a restart, or queued by
 // another process on the same store) is parsed once, on its first read,
-// and remembered, a failure too (the row's text will not parse next time
-// either). Bounded by bytes, least recently used first out; a job read
+// and remembered, a failure too (that text will not parse next time
+// either). Bounded by bytes, least recently used first out; a scene read
 // again after its eviction is parsed once more.
 #pragma once
 
@@ -52,14 +53,14 @@ class SceneCache {
   SceneCache(const SceneCache&) = delete;
   SceneCache& operator=(const SceneCache&) = delete;
 
-  // Remembers that `canonical_json` (as stored for job_id) is `scene`: at
-  // admission, with the scene validation produced.
-  void put(const std::string& job_id, const std::string& canonical_json, v1::Scene scene);
+  // Remembers that `canonical_json` is `scene`: at admission, before the
+  // row is inserted, with the scene validation produced.
+  void put(const std::string& canonical_json, v1::Scene scene);
 
-  // The scene of job_id's row whose stored text is `stored_json`: from
-  // memory when an entry was made from exactly that text, else parsed now
-  // (and remembered). Never throws for a row's content.
-  Entry get(const std::string& job_id, const std::string& stored_json);
+  // The scene a row whose stored text is `stored_json` holds: from memory
+  // when an entry was made from exactly that text, else parsed now (and
+  // remembered). Never throws for a row's content.
+  Entry get(const std::string& stored_json);
 
   // For tests: entries, their estimated bytes, and the parses made by get().
   std::size_t size() const;
@@ -68,18 +69,17 @@ class SceneCache {
 
  private:
   struct Slot {
-    std::string text;
     Entry entry;
     std::size_t bytes = 0;
-    std::list<std::string>::iterator recency;  // into recency_
+    std::list<const std::string*>::iterator recency;  // into recency_
   };
-  void insert_locked(const std::string& job_id, std::string text, Entry entry);
+  void insert_locked(const std::string& text, Entry entry);
   void evict_locked();
 
   const std::size_t byte_budget_;
   mutable std::mutex mutex_;
-  std::unordered_map<std::string, Slot> slots_;
-  std::list<std::string> recency_;  // job ids, most recently used first
+  std::unordered_map<std::string, Slot> slots_;  // by the stored text
+  std::list<const std::string*> recency_;        // slots_' keys, most recently used first
   std::size_t bytes_ = 0;
   std::uint64_t parses_ = 0;
 };

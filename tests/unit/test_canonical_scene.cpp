@@ -2,7 +2,7 @@
 // read back without being prepared again: the canonical form is a fixed
 // point of prepare() (so skipping it loses nothing), restoring it gives the
 // solver the scene that was validated, the scene cache answers a row only
-// for the exact text it was made from, and the job manager (in this
+// with the scene of the exact text it holds, and the job manager (in this
 // process, with its workers) neither parses a stored scene nor prepares it
 // again for GetJob, ListJobs, WatchJob or the run, while a row that does
 // not decode fails its own job with the reason and nothing else.
@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <thread>
+#include <vector>
 
 #include "io/example_scenes.hpp"
 #include "io/hdf5_result_reader.hpp"
@@ -100,10 +101,10 @@ TEST(CanonicalScene, RestoreRefusesAnUnresolvedJobTrace) {
 TEST(SceneCache, AnAdmittedSceneIsAnsweredWithoutAParse) {
   const io::PreparedScene admitted = io::prepare(short_bubble());
   service::SceneCache cache(1 << 20);
-  cache.put("job-000001", admitted.canonical_json, admitted.validated);
+  cache.put(admitted.canonical_json, admitted.validated);
   const auto before = io::codec_counts().json_parses;
   for (int i = 0; i < 3; ++i) {
-    const auto entry = cache.get("job-000001", admitted.canonical_json);
+    const auto entry = cache.get(admitted.canonical_json);
     ASSERT_TRUE(entry.scene);
     EXPECT_TRUE(MessageDifferencer::Equals(*entry.scene, admitted.validated));
   }
@@ -114,53 +115,61 @@ TEST(SceneCache, AnAdmittedSceneIsAnsweredWithoutAParse) {
 TEST(SceneCache, ARowWhoseTextChangedIsParsedAfreshNotAnsweredFromMemory) {
   const io::PreparedScene admitted = io::prepare(short_bubble());
   service::SceneCache cache(1 << 20);
-  cache.put("job-000001", admitted.canonical_json, admitted.validated);
+  cache.put(admitted.canonical_json, admitted.validated);
   v1::Scene other = admitted.validated;
   other.set_end_time_s(2e-4);
   const std::string changed = io::scene_to_json(other, false);
-  const auto entry = cache.get("job-000001", changed);
+  const auto entry = cache.get(changed);
   ASSERT_TRUE(entry.scene);
   EXPECT_EQ(entry.scene->end_time_s(), 2e-4);
   EXPECT_EQ(cache.parses(), 1u);
-  // Remembered now for the new text, and only for it.
-  EXPECT_EQ(cache.get("job-000001", changed).scene->end_time_s(), 2e-4);
+  // Remembered now for the new text; the admitted text keeps its own scene.
+  EXPECT_EQ(cache.get(changed).scene->end_time_s(), 2e-4);
+  EXPECT_EQ(cache.get(admitted.canonical_json).scene->end_time_s(), admitted.validated.end_time_s());
   EXPECT_EQ(cache.parses(), 1u);
-  EXPECT_EQ(cache.get("job-000001", admitted.canonical_json).scene->end_time_s(), admitted.validated.end_time_s());
-  EXPECT_EQ(cache.parses(), 2u);
+  EXPECT_EQ(cache.size(), 2u);
 }
 
 TEST(SceneCache, ARowThatDoesNotParseGivesTheReasonAndIsNotParsedAgain) {
   service::SceneCache cache(1 << 20);
   const std::string corrupt = R"({"end_time_s": 1e-4, "melt": {"density_kg_m3": )";
-  const auto entry = cache.get("job-000007", corrupt);
+  const auto entry = cache.get(corrupt);
   EXPECT_FALSE(entry.scene);
   EXPECT_NE(entry.error.find("scene JSON"), std::string::npos) << entry.error;
-  const auto again = cache.get("job-000007", corrupt);
+  const auto again = cache.get(corrupt);
   EXPECT_FALSE(again.scene);
   EXPECT_EQ(again.error, entry.error);
   EXPECT_EQ(cache.parses(), 1u);
 }
 
 TEST(SceneCache, TheByteBudgetEvictsTheLeastRecentlyUsed) {
-  const io::PreparedScene admitted = io::prepare(short_bubble());
+  std::vector<io::PreparedScene> admitted;
+  for (double end : {1e-4, 1.1e-4, 1.2e-4}) {
+    v1::Scene scene = short_bubble();
+    scene.set_end_time_s(end);
+    admitted.push_back(io::prepare(scene));
+    ASSERT_TRUE(admitted.back().violations.empty());
+  }
   service::SceneCache probe(1 << 20);
-  probe.put("job-000001", admitted.canonical_json, admitted.validated);
+  probe.put(admitted[0].canonical_json, admitted[0].validated);
   const std::size_t one = probe.bytes();
-  ASSERT_GT(one, admitted.canonical_json.size());
+  ASSERT_GT(one, admitted[0].canonical_json.size());
 
   service::SceneCache cache(2 * one + one / 2);  // room for two
-  cache.put("job-000001", admitted.canonical_json, admitted.validated);
-  cache.put("job-000002", admitted.canonical_json, admitted.validated);
-  ASSERT_TRUE(cache.get("job-000001", admitted.canonical_json).scene);  // 1 is now the more recent
-  cache.put("job-000003", admitted.canonical_json, admitted.validated);
+  cache.put(admitted[0].canonical_json, admitted[0].validated);
+  cache.put(admitted[1].canonical_json, admitted[1].validated);
+  ASSERT_TRUE(cache.get(admitted[0].canonical_json).scene);  // 0 is now the more recent
+  cache.put(admitted[2].canonical_json, admitted[2].validated);
   EXPECT_EQ(cache.size(), 2u);
   EXPECT_LE(cache.bytes(), 2 * one + one / 2);
   EXPECT_EQ(cache.parses(), 0u);
-  cache.get("job-000001", admitted.canonical_json);
-  cache.get("job-000003", admitted.canonical_json);
+  cache.get(admitted[0].canonical_json);
+  cache.get(admitted[2].canonical_json);
   EXPECT_EQ(cache.parses(), 0u);
-  cache.get("job-000002", admitted.canonical_json);  // evicted: parsed once more
+  const auto evicted = cache.get(admitted[1].canonical_json);  // parsed once more, and right
   EXPECT_EQ(cache.parses(), 1u);
+  ASSERT_TRUE(evicted.scene);
+  EXPECT_TRUE(MessageDifferencer::Equals(*evicted.scene, admitted[1].validated));
 }
 
 // ---- the job manager ---------------------------------------------------
@@ -213,8 +222,8 @@ TEST(JobManagerScenes, AJobIsPreparedOnceAtSubmitAndNeverParsedAfter) {
   }
   manager.list({});
   v1::JobEvent event;
-  manager.subscribe(id, 0, [&](const v1::JobEvent& e) { event = e; });
-  EXPECT_EQ(event.job().state(), v1::SUCCEEDED);
+  manager.subscribe(id, 0, [&](const v1::JobEvent& e) { event = e; });  // WatchJob's first event
+  EXPECT_EQ(event.job().id(), id);
 
   // The worker ran the admitted scene as it was, and nothing parsed the
   // stored text or prepared the scene again: not the run, not GetJob,
