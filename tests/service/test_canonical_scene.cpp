@@ -16,7 +16,7 @@
 #include "store/job_store.hpp"
 #include "support/temp_dir.hpp"
 
-namespace sonodem::testing {
+namespace sonodem::test_support {
 namespace {
 
 using google::protobuf::util::MessageDifferencer;
@@ -148,4 +148,4 @@ TEST(CanonicalSceneService, ACorruptStoredSceneFailsThatJobAndTheServerKeepsServ
 }
 
 }  // namespace
-}  // namespace sonodem::testing
+}  // namespace sonodem::test_support
