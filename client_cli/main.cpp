@@ -13,7 +13,6 @@
 #include "plot_command.hpp"
 #include "remote_commands.hpp"
 #include "sweep_cli.hpp"
-#include "study_command.hpp"
 
 using namespace sonodem::cli;
 
@@ -112,22 +111,6 @@ int main(int argc, char** argv) {
   bench_acoustic->add_option("--grid-spacing-m", bench_opts.grid_spacing_m, "cell size")->capture_default_str();
   bench_acoustic->add_option("--steps", bench_opts.steps, "steps timed")->check(CLI::Range(1, 100000))->capture_default_str();
 
-  study::StudyOptions study_opts;
-  auto* study = app.add_subcommand("study", "measurements of the numerics on this machine");
-  study->require_subcommand(1);
-  auto* study_accuracy = study->add_subcommand(
-      "accuracy", "what accuracy costs: each numerical knob over a range, error against a reference and wall time");
-  study_accuracy->add_flag("--quick", study_opts.quick, "small problems, every knob (CI: well under 2 minutes)");
-  study_accuracy->add_option("--out", study_opts.out_dir, "directory for the CSV files, PNG plots and tables")
-      ->capture_default_str();
-  study_accuracy->add_option("--knob", study_opts.knobs,
-                             "only these knobs (repeatable): acoustic_grid, stencil_order, courant_fraction, "
-                             "bubble_tolerance, bubble_model, dem_time_step, contact_law, probe_sampling, coupled, "
-                             "calibration");
-  study_accuracy->add_option("--threads", study_opts.threads, "threads of the scenes that use them (probes, coupled)")
-      ->check(CLI::Range(1, 256))
-      ->capture_default_str();
-
   // `-o` is taken by the output format, so the issue's `download JOB -o
   // FILE` and `plot ... -o FILE.png` are accepted by rewriting a trailing
   // `-o PATH` after those subcommands into their file option.
@@ -167,7 +150,6 @@ int main(int argc, char** argv) {
     if (*download) return cmd_download(g, job_id, out_path);
     if (*plot) return cmd_plot(g, target, out_path, plot_series);
     if (*bench_acoustic) return cmd_bench_acoustic(g, bench_opts);
-    if (*study_accuracy) return study::cmd_study_accuracy(g, study_opts);
   } catch (const CliError& e) {
     fmt::print(stderr, "sonodem: {}\n", e.what());
     return e.exit_code();

@@ -56,9 +56,10 @@ endif()
 
 # The accuracy study's quick mode, as CI runs it: every knob, the CSVs, the
 # plots, and the convergence it measures (tests/study/check_study_accuracy.py
-# says what is checked and the bands).
-if(TARGET sonodem)
+# says what is checked and the bands). sonodem-study is built with the
+# benchmarks (bench/study), not in the solver-only configuration.
+if(TARGET sonodem-study)
   add_test(NAME Study.AccuracyQuick
-    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study/check_study_accuracy.py $<TARGET_FILE:sonodem>)
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study/check_study_accuracy.py $<TARGET_FILE:sonodem-study>)
   set_tests_properties(Study.AccuracyQuick PROPERTIES TIMEOUT 300)
 endif()

@@ -165,7 +165,7 @@ const std::vector<ExampleScene>& example_scenes() {
        "each (gamma 0.2; set particles.surface_energy_j_m2 to 2.0 for the paper's other case)",
        R"({
   "name": "paper",
-  "description": "Manoylov et al. 2017: liquid Al in the 12 cm x 17.5 cm crucible, a 20 mm sonotrode tip 2 cm deep at 17.7 kHz and 5 um, hydrogen bubbles of 10 um at 1e9 per m3, and 54 clusters of 55 particles (R_p = 5 um, gamma = 0.2 J/m2) in 6 rows x 9 columns from 1 cm below the tip; each cluster's pulse is the dR/dt of the bubble cell at its centre. 0 to 0.25 ms. The DEM steps at 0.4 of the Rayleigh time (quick look): `sonodem study accuracy` measures the final D_agg of broken clusters within 1e-4 of the 0.1 step at a quarter of the steps, but at the breakup threshold the fragment sizes differ; set numerics.dem.time_step_fraction to 0.2 for a figure.",
+  "description": "Manoylov et al. 2017: liquid Al in the 12 cm x 17.5 cm crucible, a 20 mm sonotrode tip 2 cm deep at 17.7 kHz and 5 um, hydrogen bubbles of 10 um at 1e9 per m3, and 54 clusters of 55 particles (R_p = 5 um, gamma = 0.2 J/m2) in 6 rows x 9 columns from 1 cm below the tip; each cluster's pulse is the dR/dt of the bubble cell at its centre. 0 to 0.25 ms. The DEM steps at 0.4 of the Rayleigh time (quick look): `sonodem-study accuracy` measures the final D_agg of broken clusters within 1e-4 of the 0.1 step at a quarter of the steps, but at the breakup threshold the fragment sizes differ; set numerics.dem.time_step_fraction to 0.2 for a figure.",
   "end_time_s": 2.5e-04,
   "crucible": { "radius_m": 0.06, "liquid_height_m": 0.175 },
   "sonotrode": { "tip_radius_m": 0.01, "immersion_depth_m": 0.02, "frequency_hz": 17700, "amplitude_m": 5e-06 },

@@ -1,5 +1,5 @@
 // A small in-memory ResultSink for callers that run scenes in their own
-// process and read the series back (the accuracy study, `sonodem study`):
+// process and read the series back (the accuracy study, `sonodem-study`):
 // keeps every time series as "group/name" -> {time, value}; particle
 // frames and field snapshots are counted but not kept unless asked for
 // (they are the large part of a result and the study never reads them).

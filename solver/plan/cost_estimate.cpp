@@ -185,8 +185,8 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
 }
 
 std::string describe_cost(const CostEstimate& e) {
-  std::string out = fmt::format("cost estimate (per-unit costs from `sonodem study accuracy --knob calibration`, "
-                                "solver/scene/cost_estimate.hpp):\n");
+  std::string out = fmt::format("cost estimate (per-unit costs from `sonodem-study accuracy --knob calibration`, "
+                                "solver/plan/cost_estimate.hpp):\n");
   if (e.acoustic_cells > 0) {
     out += fmt::format("  acoustic: {} melt cells x {} steps of {:.3g} s = {:.3g} cell-steps: {}\n", e.acoustic_cells,
                        e.acoustic_steps, e.acoustic_time_step_s,

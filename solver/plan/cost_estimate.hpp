@@ -4,7 +4,7 @@
 // measured on the project's machine.
 //
 // The per-unit costs are named constants below, each measured by
-// `sonodem study accuracy --knob calibration` (client_cli/study_knobs.cpp),
+// `sonodem-study accuracy --knob calibration` (bench/study/study_knobs.cpp),
 // which also prints how far this model's prediction is from the measured
 // wall time of its calibration runs. The work counts are exact where they
 // follow from the scene (cells, steps, particles, initial contacts); the
@@ -22,12 +22,12 @@
 
 namespace sonodem {
 
-// Measured by `sonodem study accuracy` (its knob "calibration", full run,
+// Measured by `sonodem-study accuracy` (its knob "calibration", full run,
 // one thread; Release build with -march=native) on the project's machine:
 // 2 cores of an AMD EPYC, Debian 12, shared with other engineers' builds
 // while measured (two full runs a few minutes apart differed by up to
 // 1.8x, the contact cost most; take them as +-50%). Re-measure with
-// `sonodem study accuracy --knob calibration` and paste the printed lines.
+// `sonodem-study accuracy --knob calibration` and paste the printed lines.
 struct CostCoefficients {
   // Acoustic wave update (no bubbles), per melt cell and step, order 6 on
   // the 1 mm crucible (orders 2 and 4 are as fast: the update is

@@ -45,7 +45,7 @@ void add(std::vector<ExpectedError>& out, const std::string& knob, double value,
 std::vector<ExpectedError> expected_errors(const Scene& s) {
   std::vector<ExpectedError> out;
   const EffectPlan plan = plan_effects_as_resolved(s);
-  // Study tables, `sonodem study accuracy` (full), 2026-12-14, 2-core EPYC.
+  // Study tables, `sonodem-study accuracy` (full), 2026-12-14, 2-core EPYC.
   if (plan.acoustic_stage) {
     const auto& a = s.numerics.acoustic;
     if (a.time_scheme == "leapfrog" && a.spatial_order >= 4) {

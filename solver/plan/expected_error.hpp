@@ -1,5 +1,5 @@
 // The expected error of a scene's numerics, knob by knob, read off the
-// accuracy study's measured tables (`sonodem study accuracy`, full run, on
+// accuracy study's measured tables (`sonodem-study accuracy`, full run, on
 // the project's machine; README "What accuracy costs"). Each entry says
 // what the error is of, because the study measures each knob on its own
 // reference problem: the numbers tell a user how much a setting gives away

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
-"""Runs `sonodem study accuracy --quick` and checks what it measured.
+"""Runs `sonodem-study accuracy --quick` and checks what it measured.
 
-Usage: check_study_accuracy.py SONODEM [OUT_DIR]
+Usage: check_study_accuracy.py SONODEM_STUDY [OUT_DIR]
 
 Without OUT_DIR a temporary directory is used and removed when every check
 passes (kept, and named, when one fails). The checks can fail: each knob's
@@ -90,10 +90,10 @@ def main():
     if len(sys.argv) < 2:
         print(__doc__)
         return 2
-    sonodem = sys.argv[1]
+    study = sys.argv[1]
     keep = len(sys.argv) > 2
     out = sys.argv[2] if keep else tempfile.mkdtemp(prefix="sonodem-study-")
-    proc = subprocess.run([sonodem, "-o", "json", "study", "accuracy", "--quick", "--out", out],
+    proc = subprocess.run([study, "-o", "json", "accuracy", "--quick", "--out", out],
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     if not check(proc.returncode == 0, f"study exited {proc.returncode}: {proc.stderr[-2000:]}"):
         print("\n".join(failures))

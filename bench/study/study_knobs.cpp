@@ -1,4 +1,4 @@
-// The knob runners of `sonodem study accuracy`. See study_knobs.hpp and
+// The knob runners of `sonodem-study accuracy`. See study_knobs.hpp and
 // README "What accuracy costs" for what each measures and why.
 //
 // Conventions: every ladder is built coarse to fine; the finest setting is
@@ -42,7 +42,7 @@
 #include "plan/cost_estimate.hpp"
 #include "plan/validation.hpp"
 
-namespace sonodem::cli::study {
+namespace sonodem::study {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -1220,7 +1220,7 @@ KnobResult knob_coupled(const StudyOptions& o) {
 }
 
 // ===========================================================================
-// Calibration of the cost model (solver/scene/cost_estimate.hpp).
+// Calibration of the cost model (solver/plan/cost_estimate.hpp).
 
 Scene crucible_scene(double h, const std::string& scheme, bool bubbles, double end_time_s) {
   Scene s;
@@ -1261,7 +1261,7 @@ Scene resting_cluster_scene(bool apart, double steps) {
 }
 
 KnobResult knob_calibration(const StudyOptions& o) {
-  KnobResult k{"calibration", "per-unit costs of the cost model (solver/scene/cost_estimate.hpp), measured here",
+  KnobResult k{"calibration", "per-unit costs of the cost model (solver/plan/cost_estimate.hpp), measured here",
                "calibration run", {}, {}};
   const CostCoefficients& stored = measured_cost_coefficients();
   CostCoefficients measured = stored;
@@ -1343,7 +1343,7 @@ KnobResult knob_calibration(const StudyOptions& o) {
   auto line = [&](const char* name, double now, double constant) {
     k.findings.push_back(fmt::format("  double {} = {:.3g};  // stored {:.3g}", name, now, constant));
   };
-  k.findings.push_back("measured per-unit costs (CostCoefficients in solver/scene/cost_estimate.hpp):");
+  k.findings.push_back("measured per-unit costs (CostCoefficients in solver/plan/cost_estimate.hpp):");
   line("wave_leapfrog_ns_per_cell_step", measured.wave_leapfrog_ns_per_cell_step, stored.wave_leapfrog_ns_per_cell_step);
   line("wave_rk4_ns_per_cell_step", measured.wave_rk4_ns_per_cell_step, stored.wave_rk4_ns_per_cell_step);
   line("bubble_ns_per_substep", measured.bubble_ns_per_substep, stored.bubble_ns_per_substep);
@@ -1377,4 +1377,4 @@ const std::vector<KnobSpec>& knob_specs() {
   return specs;
 }
 
-}  // namespace sonodem::cli::study
+}  // namespace sonodem::study

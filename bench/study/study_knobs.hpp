@@ -1,4 +1,4 @@
-// The knob runners of `sonodem study accuracy` (study_command.hpp): each
+// The knob runners of `sonodem-study accuracy` (study_command.hpp): each
 // drives the solver library in this process (scenes through
 // run_simulation with an in-memory sink, or the acoustic solver and the DEM
 // system directly where a reference problem needs an initial state no
@@ -11,7 +11,7 @@
 
 #include "study_command.hpp"
 
-namespace sonodem::cli::study {
+namespace sonodem::study {
 
 struct KnobSpec {
   const char* name;
@@ -20,8 +20,8 @@ struct KnobSpec {
 };
 
 // Every knob, in the order the study runs them; the last, "calibration",
-// measures the cost model's per-unit costs (solver/scene/cost_estimate.hpp)
+// measures the cost model's per-unit costs (solver/plan/cost_estimate.hpp)
 // and compares its prediction with measured runs.
 const std::vector<KnobSpec>& knob_specs();
 
-}  // namespace sonodem::cli::study
+}  // namespace sonodem::study

@@ -15,7 +15,7 @@
 
 #include "study_knobs.hpp"
 
-namespace sonodem::cli::study {
+namespace sonodem::study {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -126,7 +126,7 @@ const std::vector<std::string>& csv_columns() {
 
 void write_csv(const std::filesystem::path& file, const std::vector<KnobResult>& knobs) {
   std::ofstream out(file);
-  if (!out) throw CliError(kExitServerError, fmt::format("cannot write {}", file.string()));
+  if (!out) throw StudyError(kExitFailed, fmt::format("cannot write {}", file.string()));
   const auto& columns = csv_columns();
   for (std::size_t i = 0; i < columns.size(); ++i) out << (i ? "," : "") << columns[i];
   out << "\n";
@@ -151,14 +151,14 @@ void write_csv(const std::filesystem::path& file, const std::vector<KnobResult>&
       out << "\n";
     }
   }
-  if (!out) throw CliError(kExitServerError, fmt::format("cannot write {}", file.string()));
+  if (!out) throw StudyError(kExitFailed, fmt::format("cannot write {}", file.string()));
 }
 
 bool plot_knob(const KnobResult& knob, const std::filesystem::path& png) {
   static constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
   std::string pattern = (std::filesystem::temp_directory_path() / "sonodem-study-XXXXXX").string();
   if (!mkdtemp(pattern.data())) {
-    fmt::print(stderr, "sonodem: cannot create a temporary directory for {}\n", png.string());
+    fmt::print(stderr, "sonodem-study: cannot create a temporary directory for {}\n", png.string());
     return false;
   }
   const std::filesystem::path tmp = pattern;
@@ -200,7 +200,7 @@ bool plot_knob(const KnobResult& knob, const std::filesystem::path& png) {
   }
   bool ok = true;
   if (plots.empty()) {
-    fmt::print(stderr, "sonodem: {} has no positive errors to plot\n", knob.name);
+    fmt::print(stderr, "sonodem-study: {} has no positive errors to plot\n", knob.name);
     ok = false;
   } else {
     std::string script = fmt::format(
@@ -217,7 +217,7 @@ bool plot_knob(const KnobResult& knob, const std::filesystem::path& png) {
     const auto script_path = tmp / "plot.gp";
     std::ofstream(script_path) << script;
     if (std::system(fmt::format("gnuplot {} 2>&1", gp_quote(script_path.string())).c_str()) != 0) {
-      fmt::print(stderr, "sonodem: gnuplot failed to draw {}\n", png.string());
+      fmt::print(stderr, "sonodem-study: gnuplot failed to draw {}\n", png.string());
       ok = false;
     }
   }
@@ -226,7 +226,7 @@ bool plot_knob(const KnobResult& knob, const std::filesystem::path& png) {
   return ok;
 }
 
-int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
+int run_accuracy_study(const StudyOptions& o) {
   const auto& specs = knob_specs();
   std::vector<const KnobSpec*> selected;
   for (const auto& name : o.knobs) {
@@ -234,7 +234,7 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
     if (it == specs.end()) {
       std::string valid;
       for (const auto& s : specs) valid += (valid.empty() ? "" : ", ") + std::string(s.name);
-      throw CliError(kExitUsage, fmt::format("no knob '{}'; knobs: {}", name, valid));
+      throw StudyError(kExitUsage, fmt::format("no knob '{}'; knobs: {}", name, valid));
     }
     if (std::find(selected.begin(), selected.end(), &*it) == selected.end()) selected.push_back(&*it);
   }
@@ -243,15 +243,15 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
   const std::filesystem::path out_dir = o.out_dir;
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
-  if (ec) throw CliError(kExitServerError, fmt::format("cannot create {}: {}", out_dir.string(), ec.message()));
+  if (ec) throw StudyError(kExitFailed, fmt::format("cannot create {}: {}", out_dir.string(), ec.message()));
 
   const auto started = Clock::now();
   std::string report = fmt::format(
-      "sonodem study accuracy{}: {} knob(s), {} thread(s), on {} ({} hardware threads); wall times are the best of "
+      "sonodem-study accuracy{}: {} knob(s), {} thread(s), on {} ({} hardware threads); wall times are the best of "
       "repeated runs for runs under {} s, on this machine now\n",
       o.quick ? " --quick" : "", selected.size(), o.threads, cpu_model(), std::thread::hardware_concurrency(),
       o.quick ? "0.03" : "0.25");
-  if (!g.json) {
+  if (!o.json) {
     fmt::print("{}", report);
     std::fflush(stdout);
   }
@@ -259,12 +259,12 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
   std::vector<std::string> failed, files;
   for (const KnobSpec* spec : selected) {
     const auto t0 = Clock::now();
-    if (!g.json) fmt::print(stderr, "study: {} ...\n", spec->name);
+    if (!o.json) fmt::print(stderr, "study: {} ...\n", spec->name);
     KnobResult knob;
     try {
       knob = spec->run(o);
     } catch (const std::exception& e) {
-      fmt::print(stderr, "sonodem: knob {} failed: {}\n", spec->name, e.what());
+      fmt::print(stderr, "sonodem-study: knob {} failed: {}\n", spec->name, e.what());
       failed.push_back(spec->name);
       continue;
     }
@@ -273,7 +273,7 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
     std::string text = table_text(knob);
     text += fmt::format("   ({} took {:.1f} s)\n", knob.name, seconds);
     report += text;
-    if (!g.json) {
+    if (!o.json) {
       fmt::print("{}", text);
       std::fflush(stdout);
     }
@@ -297,7 +297,7 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
     std::ofstream(summary) << report;
     files.push_back(summary.string());
   }
-  if (g.json) {
+  if (o.json) {
     std::string list;
     for (const auto& f : files) list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", f);
     std::string bad;
@@ -310,10 +310,10 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
   if (!failed.empty()) {
     std::string names;
     for (const auto& f : failed) names += (names.empty() ? "" : ", ") + f;
-    fmt::print(stderr, "sonodem: failed: {}\n", names);
-    return kExitJobFailed;
+    fmt::print(stderr, "sonodem-study: failed: {}\n", names);
+    return kExitFailed;
   }
   return kExitOk;
 }
 
-}  // namespace sonodem::cli::study
+}  // namespace sonodem::study

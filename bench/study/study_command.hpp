@@ -1,4 +1,4 @@
-// `sonodem study accuracy`: what accuracy costs. Each numerical knob is run
+// `sonodem-study accuracy`: what accuracy costs. Each numerical knob is run
 // over a range in this process (through the solver library, results in
 // memory), and for every setting the error against a reference (analytic
 // where one exists, else a run at least two refinements finer) and the wall
@@ -12,12 +12,28 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "cli_common.hpp"
+namespace sonodem::study {
 
-namespace sonodem::cli::study {
+// The exit codes of sonodem-study (README "What accuracy costs").
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailed = 1,  // a knob failed, or an output could not be written
+  kExitUsage = 2,   // bad command line
+};
+
+// An error that ends the study with its exit code.
+class StudyError : public std::runtime_error {
+ public:
+  StudyError(int exit_code, const std::string& message) : std::runtime_error(message), exit_code_(exit_code) {}
+  int exit_code() const { return exit_code_; }
+
+ private:
+  int exit_code_;
+};
 
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -72,8 +88,9 @@ struct StudyOptions {
   std::vector<std::string> knobs;  // empty: all
   int threads = 1;
   bool plots = true;
+  bool json = false;  // -o json: one summary object on stdout instead of the tables
 };
 
-int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& options);
+int run_accuracy_study(const StudyOptions& options);
 
-}  // namespace sonodem::cli::study
+}  // namespace sonodem::study
