@@ -11,7 +11,6 @@
 // of the measured quantity q on three levels at a constant ratio r (it
 // needs no reference at all), or, for a whole trace, the slope of the
 // errors of the three finest non-reference levels.
-#include "analysis/jkr_loop_energy.hpp"
 #include "study_knobs.hpp"
 
 #include <fmt/format.h>
@@ -33,6 +32,12 @@
 #include "acoustic/acoustic_solver.hpp"
 #include "acoustic/stability.hpp"
 #include "acoustic_stage/acoustic_stage.hpp"
+#include "analysis/adhesive_impact.hpp"
+#include "analysis/crucible_modes.hpp"
+#include "analysis/hertz_impact.hpp"
+#include "analysis/jkr_loop_energy.hpp"
+#include "analysis/rayleigh_collapse.hpp"
+#include "analysis/standing_wave.hpp"
 #include "plan/acoustic_settings_for.hpp"
 #include "dem/contact/pair_properties.hpp"
 #include "dem/dem_system.hpp"
@@ -160,9 +165,8 @@ void close_ladder(std::vector<Row>& rows, std::size_t first, double order) {
 }
 
 // ===========================================================================
-// Acoustics: the closed crucible's eigenmodes and the 1-D standing wave.
-
-constexpr double kJ1Zeros[] = {0.0, 3.8317059702075123, 7.0155866698156188};  // zeros of J0' = -J1
+// Acoustics: the closed crucible's eigenmodes and the 1-D standing wave
+// (the references in solver/analysis, shared with the acoustic tests).
 
 // The paper's crucible (a = 6 cm, H = 17.5 cm, liquid Al) closed: no
 // sonotrode, so its modes are analytic. Built as a scene so the grid and
@@ -193,11 +197,10 @@ struct ModeResult {
 // projection onto the mode shape over `periods` periods.
 ModeResult crucible_mode(const acoustic::AcousticSettings& settings, int m, int n, double periods) {
   acoustic::AcousticSolver solver(settings);
-  const double c = settings.medium.sound_speed_m_s;
-  const double kr = kJ1Zeros[m] / settings.radius_m, kz = (2 * n + 1) * kPi / (2 * settings.height_m);
+  const analysis::CrucibleMode mode = analysis::crucible_mode(m, n, settings.radius_m, settings.height_m);
   ModeResult out;
-  out.exact_hz = c / (2 * kPi) * std::sqrt(kr * kr + kz * kz);
-  auto shape = [&](double r, double z) { return std::cyl_bessel_j(0.0, kr * r) * std::sin(kz * z); };
+  out.exact_hz = mode.frequency_hz(settings.medium.sound_speed_m_s);
+  auto shape = [&](double r, double z) { return mode.shape(r, z); };
   solver.set_state(shape);
   std::vector<double> weight(solver.pressure().size(), 0.0);
   for (int index : solver.fluid_cells()) {
@@ -251,17 +254,18 @@ ColumnResult standing_wave(int cells, int order, acoustic::TimeScheme scheme, do
   const double c = s.medium.sound_speed_m_s;
   const double h = kColumnHeight / cells;
   if (dt_s <= 0) dt_s = 0.5 * acoustic::max_stable_time_step_s(order, scheme, c, h, h, acoustic::Geometry::planar_z);
-  const double k = 5 * kPi / (2 * kColumnHeight), w = c * k, t_end = 2.25 * 2 * kPi / w;
+  const analysis::ColumnStandingWave wave = analysis::column_standing_wave(kColumnHeight, c);
+  const double t_end = wave.comparison_time_s;
   const auto steps = static_cast<std::int64_t>(std::ceil(t_end / dt_s));
   s.time_step_s = t_end / static_cast<double>(steps);
   acoustic::AcousticSolver solver(s);
-  solver.set_state([&](double, double z) { return std::sin(k * z); });
+  solver.set_state([&](double, double z) { return wave.pressure(z, 0.0); });
   solver.advance(steps);
   ColumnResult out;
   out.steps = steps;
   out.error = 0;
   for (int cell = 0; cell < cells; ++cell) {
-    const double exact = std::sin(k * solver.cell_z_m(cell)) * std::cos(w * solver.time_s());
+    const double exact = wave.pressure(solver.cell_z_m(cell), solver.time_s());
     out.error = std::max(out.error, std::abs(solver.pressure()[solver.cell(0, cell)] - exact));
   }
   return out;
@@ -452,11 +456,10 @@ Scene driven_bubble(const std::string& model, double amplitude_pa, double period
 // The empty-cavity (Rayleigh) collapse: no surface tension or viscosity,
 // R(0) = 10 R0 at rest, no drive (amplitude 0): the gas (6 Pa at 10 R0) is
 // negligible until the last instants, so the first minimum comes at the
-// Rayleigh time 0.914681 R_max sqrt(rho / p0).
+// Rayleigh time 0.914681 R_max sqrt(rho / p0) (analysis/rayleigh_collapse.hpp).
 double rayleigh_collapse_time(const Scene& s) {
-  // sqrt(3 pi / 2) Gamma(5/6) / Gamma(1/3) = 0.9146813...
-  const double xi = std::sqrt(1.5 * kPi) * std::tgamma(5.0 / 6.0) / std::tgamma(1.0 / 3.0);
-  return xi * s.bubbles.initial_radius_m * std::sqrt(s.melt.density_kg_m3 / s.melt.ambient_pressure_pa);
+  return analysis::rayleigh_collapse_time_s(s.bubbles.initial_radius_m, s.melt.density_kg_m3,
+                                            s.melt.ambient_pressure_pa);
 }
 
 Scene empty_cavity(const std::string& model, double rtol) {
@@ -673,15 +676,10 @@ dem::PairProperties paper_pair(const dem::Material& m) {
   return dem::make_pair_properties(kParticleRadius, kParticleRadius, mass, mass, m, m);
 }
 
-// Hertz's contact duration for a head-on impact at relative speed v:
-// t_c = 2 I delta_max / v, delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^(2/5),
-// I = integral_0^1 (1 - x^(5/2))^(-1/2) dx = (2/5) B(2/5, 1/2) = 1.4716...
+// Hertz's contact duration for a head-on impact of the pair at relative
+// speed v (analysis/hertz_impact.hpp).
 double hertz_contact_time(const dem::PairProperties& p, double v) {
-  const double delta_max = std::pow(15 * p.effective_mass_kg * v * v /
-                                        (16 * p.effective_modulus_pa * std::sqrt(p.effective_radius_m)),
-                                    0.4);
-  const double integral = 0.4 * std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9);
-  return 2 * integral * delta_max / v;
+  return analysis::hertz_contact_time_s(p.effective_radius_m, p.effective_modulus_pa, p.effective_mass_kg, v);
 }
 
 
@@ -838,8 +836,8 @@ KnobResult knob_dem_time_step(const StudyOptions& o) {
     const dem::Material m = paper_material(0.2);
     const dem::PairProperties pair = paper_pair(m);
     const double loss = analysis::jkr_loop_energy_j(0.2, pair.effective_radius_m, pair.effective_modulus_pa);
-    const double v_capture = std::sqrt(2 * loss / pair.effective_mass_kg), v = 2 * v_capture;
-    const double e_exact = std::sqrt(1 - 0.25);
+    const double v_capture = analysis::adhesive_capture_speed_m_s(loss, pair.effective_mass_kg), v = 2 * v_capture;
+    const double e_exact = analysis::adhesive_restitution(v, v_capture);
     const double t_end = 40 * hertz_contact_time(pair, v);
     const std::size_t first = k.rows.size();
     std::vector<double> err;

@@ -24,6 +24,8 @@
 #include "acoustic/acoustic_settings.hpp"
 #include "acoustic/acoustic_solver.hpp"
 #include "acoustic/stability.hpp"
+#include "analysis/crucible_modes.hpp"
+#include "analysis/standing_wave.hpp"
 
 namespace sonodem::acoustic {
 namespace {
@@ -32,8 +34,6 @@ constexpr double kPi = std::numbers::pi;
 // Liquid Al (PHYSICS.md section 1) and the paper's crucible.
 constexpr double kRho = 2375.0, kC = 4600.0;
 constexpr double kRadius = 0.06, kHeight = 0.175;
-// Zeros of J1 (= of J0'), j'_{0,m}.
-constexpr double kBesselZeros[] = {0.0, 3.8317059702, 7.0155866698};
 
 AcousticSettings crucible(int radial_cells, int axial_cells, int order, TimeScheme scheme, double courant_fraction) {
   AcousticSettings s;
@@ -199,7 +199,8 @@ TEST(AcousticStability, BoundedJustBelowTheLimitAndBlowsUpJustAbove) {
 //   p = J0(j'_{0,m} r / a) sin((2n+1) pi z / (2H)) cos(w t)
 // (sin, with z from the surface: PHYSICS.md's origin; the brief's cos form
 // measures z from the bottom), f = (c / 2 pi) sqrt((j'_{0,m}/a)^2 +
-// ((2n+1) pi / 2H)^2). Start from the shape at rest, follow its projection
+// ((2n+1) pi / 2H)^2) (analysis/crucible_modes.hpp, which the accuracy
+// study measures against too). Start from the shape at rest, follow its projection
 // (r-weighted) onto the shape, and count zero crossings over 10 periods.
 
 double measured_mode_frequency(AcousticSolver& solver, const AcousticSolver::Field& shape, double periods,
@@ -246,9 +247,9 @@ TEST(AcousticEigenmodes, ClosedCrucibleFrequenciesWithinHalfAPercent) {
                    std::to_string(m) + ", " + std::to_string(n) + ")");
       // 2.5 mm cells (24 x 70): a moderate grid, 8 to 50 cells per wavelength.
       AcousticSolver solver(crucible(24, 70, c.order, c.scheme, 0.5));
-      const double kr = kBesselZeros[m] / kRadius, kz = (2 * n + 1) * kPi / (2 * kHeight);
-      const double f_exact = kC / (2 * kPi) * std::sqrt(kr * kr + kz * kz);
-      auto shape = [&](double r, double z) { return std::cyl_bessel_j(0.0, kr * r) * std::sin(kz * z); };
+      const analysis::CrucibleMode mode = analysis::crucible_mode(m, n, kRadius, kHeight);
+      const double f_exact = mode.frequency_hz(kC);
+      auto shape = [&](double r, double z) { return mode.shape(r, z); };
       solver.set_state(shape);
       const double f = measured_mode_frequency(solver, shape, 10.0, f_exact);
       // The brief's bound. Measured: |error| <= 4.5e-4 (leapfrog, orders 4
@@ -266,17 +267,19 @@ TEST(AcousticEigenmodes, ClosedCrucibleFrequenciesWithinHalfAPercent) {
 // k = 5 pi / (2H) (n = 2), compared at t = 2.25 periods, where p's error is
 // first order in the phase error (at whole periods it would be second
 // order and the slope would double). The mirrors are exact for this mode,
-// so the error is the interior stencil's.
+// so the error is the interior stencil's (analysis/standing_wave.hpp, the
+// accuracy study's reference too).
 
 double standing_wave_error(int cells, int order, TimeScheme scheme, double dt) {
-  const double k = 5 * kPi / (2 * kHeight), w = kC * k, t_end = 2.25 * 2 * kPi / w;
+  const analysis::ColumnStandingWave wave = analysis::column_standing_wave(kHeight, kC);
+  const double t_end = wave.comparison_time_s;
   const int steps = int(std::ceil(t_end / dt));
   AcousticSolver solver(column(cells, order, scheme, t_end / steps));
-  solver.set_state([&](double, double z) { return std::sin(k * z); });
+  solver.set_state([&](double, double z) { return wave.pressure(z, 0.0); });
   solver.advance(steps);
   double error = 0.0;
   for (int c = 0; c < cells; ++c) {
-    const double exact = std::sin(k * solver.cell_z_m(c)) * std::cos(w * solver.time_s());
+    const double exact = wave.pressure(solver.cell_z_m(c), solver.time_s());
     error = std::max(error, std::abs(solver.pressure()[solver.cell(0, c)] - exact));
   }
   return error;
@@ -548,11 +551,12 @@ TEST(AcousticAxis, SphericalPulseOnTheAxisFollowsTheAnalyticSolution) {
 // amplitude there over 20 periods.
 TEST(AcousticAxis, J0ModeStaysFiniteAndSteadyOnTheAxis) {
   AcousticSolver solver(crucible(24, 70, 6, TimeScheme::leapfrog, 0.5));
-  const double kr = kBesselZeros[1] / kRadius, kz = kPi / (2 * kHeight);
-  const double f = kC / (2 * kPi) * std::sqrt(kr * kr + kz * kz), period = 1 / f;
-  solver.set_state([&](double r, double z) { return std::cyl_bessel_j(0.0, kr * r) * std::sin(kz * z); });
+  const analysis::CrucibleMode mode = analysis::crucible_mode(1, 0, kRadius, kHeight);
+  const double kr = mode.radial_wavenumber_per_m, kz = mode.axial_wavenumber_per_m;
+  const double f = mode.frequency_hz(kC), period = 1 / f;
+  solver.set_state([&](double r, double z) { return mode.shape(r, z); });
   const int k = 35;  // mid-depth row
-  const double amplitude = std::abs(std::cyl_bessel_j(0.0, kr * solver.cell_r_m(0)) * std::sin(kz * solver.cell_z_m(k)));
+  const double amplitude = std::abs(mode.shape(solver.cell_r_m(0), solver.cell_z_m(k)));
   double first_period_max = 0.0, last_period_max = 0.0, vr_max = 0.0;
   while (solver.time_s() < 20 * period) {
     solver.step();

@@ -9,6 +9,8 @@
 #include <numbers>
 #include <random>
 
+#include "analysis/adhesive_impact.hpp"
+#include "analysis/hertz_impact.hpp"
 #include "analysis/jkr_loop_energy.hpp"
 #include "dem/cluster_builder.hpp"
 #include "dem/dem_system.hpp"
@@ -61,7 +63,7 @@ TEST(DemDynamics, HertzImpactIsElasticWithHertzContactTime) {
   // Hertz theory (Johnson, Contact Mechanics, 11.1): t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5).
   const double e_star = 450e9 / (2 * (1 - 0.185 * 0.185));
   const double m_star = sphere_mass(r, 2600) / 2;
-  const double t_contact = 2.868 * std::pow(m_star * m_star / (r / 2 * e_star * e_star * v), 0.2);
+  const double t_contact = analysis::hertz_contact_time_s(r / 2, e_star, m_star, v);
   const double dt = 0.005 * rayleigh_time();
   DemSystem sys = head_on(v, 0.02e-6, m, dt, 0.0);
   double first = -1, last = -1;
@@ -85,14 +87,14 @@ TEST(DemDynamics, AdhesiveImpactFollowsTheJkrEnergyBalance) {
   const double m_star = sphere_mass(r, 2600) / 2;
   const double loss = analysis::jkr_loop_energy_j(gamma, r / 2, e_star);
   // Capture velocity: all relative kinetic energy (1/2) m* V^2 goes into the loop.
-  const double v_capture = std::sqrt(2 * loss / m_star);
+  const double v_capture = analysis::adhesive_capture_speed_m_s(loss, m_star);
   const PairProperties pair = make_pair_properties(r, r, sphere_mass(r, 2600), sphere_mass(r, 2600), m, m);
   const double dt = 0.002 * rayleigh_time();
   for (double factor : {0.8, 1.25, 2.0, 4.0}) {
     const double v = factor * v_capture;
     DemSystem sys = head_on(v, 1e-9, m, dt, -2 * pair.jkr_break_overlap_m);
     // Long enough to bounce off and clear delta_f, or to settle if captured.
-    const double t_end = 40 * 2.868 * std::pow(m_star * m_star / (r / 2 * e_star * e_star * v), 0.2);
+    const double t_end = 40 * analysis::hertz_contact_time_s(r / 2, e_star, m_star, v);
     while (sys.time_s() < t_end) sys.step<JkrNormal, NoTangential>(no_body_force);
     const bool bonded = !sys.bonded_pairs().empty();
     if (factor < 1) {
@@ -100,7 +102,7 @@ TEST(DemDynamics, AdhesiveImpactFollowsTheJkrEnergyBalance) {
     } else {
       ASSERT_FALSE(bonded) << "above the capture velocity the pair separates (factor " << factor << ")";
       const double e = separation_speed(sys) / v;
-      const double expected = std::sqrt(1 - 1 / (factor * factor));
+      const double expected = analysis::adhesive_restitution(v, v_capture);
       EXPECT_NEAR(e, expected, 0.02) << "restitution at " << factor << " V_c";
     }
   }
@@ -236,7 +238,7 @@ TEST(DemDynamics, HundredMetresPerSecondImpactWithStrongAdhesionStaysFinite) {
   // offset of the centres takes a little off), within 10%.
   const double e_star = 450e9 / (2 * (1 - 0.185 * 0.185));
   const double m_star = sphere_mass(5e-6, 2600) / 2;
-  const double delta_max = std::pow(15 * m_star * 200.0 * 200.0 / (16 * e_star * std::sqrt(2.5e-6)), 0.4);
+  const double delta_max = analysis::hertz_max_overlap_m(2.5e-6, e_star, m_star, 200.0);
   EXPECT_NEAR(report.summary.at("dem.max_overlap_ratio") / (delta_max / 5e-6), 1.0, 0.1);
 }
 

@@ -32,6 +32,7 @@
 #include "acoustic/acoustic_solver.hpp"
 #include "acoustic/stability.hpp"
 #include "acoustic_stage/acoustic_stage.hpp"
+#include "analysis/hertz_impact.hpp"
 #include "plan/acoustic_settings_for.hpp"
 #include "dem/cluster_builder.hpp"
 #include "dem/contact/contact_laws.hpp"
@@ -733,7 +734,7 @@ TEST(HardCasesDem, StiffContactsAtHighSpeedKeepTheOverlapSmallAndGainNoEnergy) {
       d::DemSystem sys = head_on_pair(speed, m, fraction * rayleigh_time(), 0.0);
       const double e0 = sys.kinetic_energy_j();
       const double v = 2 * speed;
-      const double delta_max = std::pow(15 * m_star * v * v / (16 * e_star() * std::sqrt(r_star)), 0.4);
+      const double delta_max = analysis::hertz_max_overlap_m(r_star, e_star(), m_star, v);
       double e_peak = 0;
       bool touched = false;
       for (int k = 0; k < 2000; ++k) {

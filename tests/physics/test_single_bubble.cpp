@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "analysis/rayleigh_collapse.hpp"
 #include "bubble/bubble_models.hpp"
 #include "bubble/bubble_parameters.hpp"
 #include "bubble/pressure_drive.hpp"
@@ -719,7 +720,7 @@ TEST(SingleBubbleHardCases, InertialCollapseKeepsTheRayleighCollapseTime) {
     spec.liquid.sigma = 0.0;
     spec.liquid.mu = 0.0;
     const double r_max = 10.0 * spec.liquid.r0;
-    const double t_collapse = 0.91468 * r_max * std::sqrt(spec.liquid.rho / spec.liquid.p0);
+    const double t_collapse = analysis::rayleigh_collapse_time_s(r_max, spec.liquid.rho, spec.liquid.p0);
     spec.initial_radius = r_max;
     spec.end_time = 1.2 * t_collapse;
     spec.sample_interval = t_collapse / 2000.0;
