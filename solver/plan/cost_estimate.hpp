@@ -4,9 +4,10 @@
 // measured on the project's machine.
 //
 // The per-unit costs are named constants below, each measured by
-// `sonodem-study accuracy --knob calibration` (bench/study/study_knobs.cpp),
-// which also prints how far this model's prediction is from the measured
-// wall time of its calibration runs. The work counts are exact where they
+// `sonodem-study accuracy --knob calibration` (bench/study/study_knobs.cpp)
+// and kept in study_tables.generated.hpp; the study also prints how far
+// this model's prediction is from the measured wall time of its
+// calibration runs. The work counts are exact where they
 // follow from the scene (cells, steps, particles, initial contacts); the
 // bubble sub-steps are rough (they depend on how violently the bubbles
 // collapse, which only the run knows), and contacts are those at t = 0
@@ -18,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "plan/study_tables.generated.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem {
@@ -26,32 +28,33 @@ namespace sonodem {
 // one thread; Release build with -march=native) on the project's machine:
 // 2 cores of an AMD EPYC, Debian 12, shared with other engineers' builds
 // while measured (two full runs a few minutes apart differed by up to
-// 1.8x, the contact cost most; take them as +-50%). Re-measure with
-// `sonodem-study accuracy --knob calibration` and paste the printed lines.
+// 1.8x, the contact cost most; take them as +-50%). The numbers are in
+// study_tables.generated.hpp (study_tables::kCostsSource says which run
+// measured them).
 struct CostCoefficients {
   // Acoustic wave update (no bubbles), per melt cell and step, order 6 on
   // the 1 mm crucible (orders 2 and 4 are as fast: the update is
   // memory-bound; on grids below ~5000 cells per-step overheads add ~2x).
-  double wave_leapfrog_ns_per_cell_step = 2.45;
-  double wave_rk4_ns_per_cell_step = 11.0;
+  double wave_leapfrog_ns_per_cell_step = study_tables::kWaveLeapfrogNsPerCellStep;
+  double wave_rk4_ns_per_cell_step = study_tables::kWaveRk4NsPerCellStep;
   // The bubbles of the acoustic stage, per Runge-Kutta-Merson sub-step of
   // one cell, and how many sub-steps a cell takes per acoustic step beyond
   // the max(1, ceil(dt / max_step_s)) it always takes (the collapses'; the
   // paper's crucible at 1 mm over 60 us, 5 um tip amplitude, R0 = 10 um,
   // RP, rtol 1e-8; rough: it grows with the drive, the simulated time and
   // a finer grid, whose cells under the tip collapse harder).
-  double bubble_ns_per_substep = 229.0;
-  double bubble_collapse_factor = 2.35;
+  double bubble_ns_per_substep = study_tables::kBubbleNsPerSubstep;
+  double bubble_collapse_factor = study_tables::kBubbleCollapseFactor;
   // The single-bubble stage: per Runge-Kutta-Merson step (accepted or
   // rejected), and steps per max_step_s of simulated time (the main job:
   // 0.15 MPa, 10 periods; a violent collapse adds a few hundred).
-  double single_bubble_ns_per_step = 199.0;
-  double single_bubble_steps_per_max_step = 2.07;
+  double single_bubble_ns_per_step = study_tables::kSingleBubbleNsPerStep;
+  double single_bubble_steps_per_max_step = study_tables::kSingleBubbleStepsPerMaxStep;
   // The DEM: per particle and step (velocity Verlet, the neighbour list,
   // Di Felice drag), and per contact and step (JKR + Thornton-Yin): from 55
   // particles apart and the paper's 55-particle cluster at rest.
-  double dem_ns_per_particle_step = 45.9;
-  double dem_ns_per_contact_step = 47.3;
+  double dem_ns_per_particle_step = study_tables::kDemNsPerParticleStep;
+  double dem_ns_per_contact_step = study_tables::kDemNsPerContactStep;
 };
 
 // The constants above.
