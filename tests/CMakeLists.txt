@@ -20,6 +20,17 @@ target_compile_definitions(sonodem_regression_tests PRIVATE
   SONODEM_REGRESSION_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regression/data")
 gtest_discover_tests(sonodem_regression_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# The accuracy study's tables file (solver/plan/study_tables.generated.hpp)
+# is what the study's writer writes, and rows become tables by its rules.
+# The writer needs only the solver, so this runs solver-only too.
+if(TARGET sonodem_study_tables)
+  add_executable(sonodem_study_tables_tests study/test_study_tables.cpp)
+  target_link_libraries(sonodem_study_tables_tests PRIVATE sonodem_study_tables GTest::gtest_main)
+  target_compile_definitions(sonodem_study_tables_tests PRIVATE
+    SONODEM_STUDY_TABLES_FILE="${CMAKE_SOURCE_DIR}/solver/plan/study_tables.generated.hpp")
+  gtest_discover_tests(sonodem_study_tables_tests DISCOVERY_TIMEOUT 60)
+endif()
+
 if(SONODEM_SOLVER_ONLY)
   return()  # everything below needs the service side (protobuf, HDF5, SQLite, gRPC)
 endif()

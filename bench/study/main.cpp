@@ -35,6 +35,16 @@ int main(int argc, char** argv) {
   accuracy->add_option("--threads", options.threads, "threads of the scenes that use them (probes, coupled)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
+  accuracy->add_option("--write-tables", options.write_tables,
+                       "write the tables the expected errors and the cost estimate read (e.g. "
+                       "solver/plan/study_tables.generated.hpp) from this run; tables of knobs not run are kept");
+  accuracy->add_flag("--tables-from-current", options.tables_from_current,
+                     "run no knob: write the tables compiled into this build (with --write-tables)");
+
+  // The tables file's header names the command: the program's name, not
+  // where this build put it.
+  options.command_line = "sonodem-study";
+  for (int i = 1; i < argc; ++i) options.command_line += std::string(" ") + argv[i];
 
   try {
     app.parse(argc, argv);

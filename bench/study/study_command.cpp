@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <map>
 #include <set>
@@ -14,6 +15,7 @@
 #include <thread>
 
 #include "study_knobs.hpp"
+#include "study_tables_writer.hpp"
 
 namespace sonodem::study {
 namespace {
@@ -58,6 +60,48 @@ std::string cpu_model() {
     }
   }
   return "unknown CPU";
+}
+
+std::string machine() { return fmt::format("{} ({} hardware threads)", cpu_model(), std::thread::hardware_concurrency()); }
+
+std::string today_utc() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[16];
+  std::strftime(text, sizeof text, "%Y-%m-%d", &utc);
+  return text;
+}
+
+// Writes the solver's tables file and says on stderr, table by table,
+// what changed against the tables compiled into this build.
+void write_tables_file(const StudyOptions& o, StudyTablesFile file, const std::string& note) {
+  const StudyTablesFile before = tables_from_current();
+  file.written_by = o.command_line;
+  file.written_on = today_utc();
+  file.machine = machine();
+  file.note = note;
+  const std::string text = generated_source(file);
+  {
+    std::ofstream out(o.write_tables);
+    out << text;
+    if (!out) throw StudyError(kExitFailed, fmt::format("cannot write {}", o.write_tables));
+  }
+  fmt::print(stderr, "study: wrote {}\n", o.write_tables);
+  for (std::size_t i = 0; i < file.tables.size(); ++i) {
+    const MeasuredTable& now = file.tables[i];
+    const MeasuredTable& was = before.tables[i];
+    const bool same = now.points.size() == was.points.size() &&
+                      std::equal(now.points.begin(), now.points.end(), was.points.begin(), [](auto a, auto b) {
+                        return a.setting == b.setting && a.error == b.error;
+                      });
+    fmt::print(stderr, "  {}: {}{}\n", now.name, now.source == was.source ? "kept" : "measured",
+               same ? ", numbers unchanged" : ", numbers changed");
+  }
+  bool costs_same = file.costs.size() == before.costs.size();
+  for (std::size_t i = 0; costs_same && i < file.costs.size(); ++i) costs_same = file.costs[i].value == before.costs[i].value;
+  fmt::print(stderr, "  per-unit costs: {}{}\n", file.costs_source == before.costs_source ? "kept" : "measured",
+             costs_same ? ", numbers unchanged" : ", numbers changed");
 }
 
 std::string table_text(const KnobResult& knob) {
@@ -227,6 +271,17 @@ bool plot_knob(const KnobResult& knob, const std::filesystem::path& png) {
 }
 
 int run_accuracy_study(const StudyOptions& o) {
+  if (o.tables_from_current) {
+    if (o.write_tables.empty()) throw StudyError(kExitUsage, "--tables-from-current needs --write-tables FILE");
+    if (o.quick || !o.knobs.empty()) throw StudyError(kExitUsage, "--tables-from-current runs no knobs");
+    write_tables_file(o, tables_from_current(),
+                      "No study ran: the tables compiled into this build, written back through the writer "
+                      "(--tables-from-current); each table's source says which run measured its numbers.");
+    return kExitOk;
+  }
+  if (o.quick && !o.write_tables.empty()) {
+    throw StudyError(kExitUsage, "--write-tables writes the full study's numbers: drop --quick");
+  }
   const auto& specs = knob_specs();
   std::vector<const KnobSpec*> selected;
   for (const auto& name : o.knobs) {
@@ -286,6 +341,16 @@ int run_accuracy_study(const StudyOptions& o) {
       else failed.push_back(knob.name + " (plot)");
     }
     results.push_back(std::move(knob));
+  }
+  if (!o.write_tables.empty() && failed.empty()) {
+    write_tables_file(o,
+                      tables_from_rows(results, tables_from_current(),
+                                       fmt::format("measured by sonodem-study accuracy on {}, {}", today_utc(), machine())),
+                      "The tables (and costs) whose source names this date were measured by this run; the others "
+                      "were kept from the file it replaced.");
+    files.push_back(o.write_tables);
+  } else if (!o.write_tables.empty()) {
+    fmt::print(stderr, "sonodem-study: not writing {}: a knob failed\n", o.write_tables);
   }
   const auto combined = out_dir / "study_accuracy.csv";
   write_csv(combined, results);

@@ -4,17 +4,19 @@
 // where one exists, else a run at least two refinements finer) and the wall
 // time are measured in the same run on the same machine.
 //
-// This file holds the solver-independent part: the rows every knob runner
-// returns (study_knobs.hpp runs them), the speed-up and Pareto front, the
-// tables on stdout, the CSV files and the gnuplot plots, and the command.
+// This file holds the solver-independent part: the speed-up and Pareto
+// front of the rows every knob runner returns (study_rows.hpp; study_knobs
+// .hpp runs them), the tables on stdout, the CSV files and the gnuplot
+// plots, and the command.
 #pragma once
 
 #include <cstdio>
 #include <filesystem>
-#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "study_rows.hpp"
 
 namespace sonodem::study {
 
@@ -33,35 +35,6 @@ class StudyError : public std::runtime_error {
 
  private:
   int exit_code_;
-};
-
-inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// One measured setting of one knob on one problem ("case").
-struct Row {
-  std::string case_name;      // the problem and what is measured on it
-  std::string value;          // the knob's setting as text ("0.1", "jkr", "every step")
-  double value_number = kNaN;  // the setting as a number; NaN for a categorical knob
-  std::string value_unit;     // "mm", "of T_R", ...
-  double error = kNaN;        // against the case's reference (0 for the reference run itself)
-  std::string error_metric;   // what `error` is
-  std::string reference;      // what the error is measured against
-  double wall_s = kNaN;       // best of the repeats of this setting's run
-  bool baseline = false;      // the finest/reference setting speed-ups are measured against
-  bool is_reference = false;  // this run is the reference (its error is 0 by construction)
-  double observed_order = kNaN;  // on the finest row of a ladder: order from its three finest levels
-  std::string note;
-  // Filled by finalize():
-  double speedup = kNaN;  // wall time of the baseline / this wall time
-  bool pareto = false;    // on the error-against-wall-time Pareto front of its case
-};
-
-struct KnobResult {
-  std::string name;   // the --knob name and the CSV/PNG file stem
-  std::string title;  // one line: what the knob is
-  std::string value_name;  // column header of the setting
-  std::vector<Row> rows;
-  std::vector<std::string> findings;  // printed under the table (and kept in <name>_findings.txt)
 };
 
 // Speed-ups against each case's baseline and the Pareto front of each case
@@ -89,6 +62,12 @@ struct StudyOptions {
   int threads = 1;
   bool plots = true;
   bool json = false;  // -o json: one summary object on stdout instead of the tables
+  // Where to write the solver's tables (solver/plan/study_tables.generated
+  // .hpp) from this run's rows; empty: not written.
+  std::string write_tables;
+  // Write the tables compiled into this build instead of running knobs.
+  bool tables_from_current = false;
+  std::string command_line;  // how the study was started, for the tables file's header
 };
 
 int run_accuracy_study(const StudyOptions& options);

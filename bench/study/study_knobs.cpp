@@ -898,6 +898,9 @@ KnobResult knob_dem_time_step(const StudyOptions& o) {
       add_row(cs.name, fractions[i], std::abs(c.d_agg / ref.d_agg - 1), walls[i], "|D_agg / D_agg,ref - 1|",
               fmt::format("run at {:g} T_R", fractions.back()), note);
       k.rows.back().is_reference = i + 1 == results.size();
+      // The expected errors tabulate D_agg against the 0.1 step, not the
+      // finest (study_tables_writer.cpp).
+      k.rows.back().quantity = c.d_agg;
       q.push_back(c.d_agg);
     }
     const std::size_t n = q.size();
@@ -1341,7 +1344,8 @@ KnobResult knob_calibration(const StudyOptions& o) {
   auto line = [&](const char* name, double now, double constant) {
     k.findings.push_back(fmt::format("  double {} = {:.3g};  // stored {:.3g}", name, now, constant));
   };
-  k.findings.push_back("measured per-unit costs (CostCoefficients in solver/plan/cost_estimate.hpp):");
+  k.findings.push_back("measured per-unit costs (CostCoefficients in solver/plan/cost_estimate.hpp; --write-tables "
+                       "writes them to solver/plan/study_tables.generated.hpp):");
   line("wave_leapfrog_ns_per_cell_step", measured.wave_leapfrog_ns_per_cell_step, stored.wave_leapfrog_ns_per_cell_step);
   line("wave_rk4_ns_per_cell_step", measured.wave_rk4_ns_per_cell_step, stored.wave_rk4_ns_per_cell_step);
   line("bubble_ns_per_substep", measured.bubble_ns_per_substep, stored.bubble_ns_per_substep);
@@ -1351,6 +1355,7 @@ KnobResult knob_calibration(const StudyOptions& o) {
        stored.single_bubble_steps_per_max_step);
   line("dem_ns_per_particle_step", measured.dem_ns_per_particle_step, stored.dem_ns_per_particle_step);
   line("dem_ns_per_contact_step", measured.dem_ns_per_contact_step, stored.dem_ns_per_contact_step);
+  k.measured_costs = measured;
   return k;
 }
 
