@@ -74,8 +74,13 @@ std::string today_utc() {
 }
 
 // Writes the solver's tables file and says on stderr, table by table,
-// what changed against the tables compiled into this build.
-void write_tables_file(const StudyOptions& o, StudyTablesFile file, const std::string& note) {
+// whether this run measured it and whether its numbers changed against
+// the tables compiled into this build.
+void write_tables_file(const StudyOptions& o, StudyTablesFile file, const std::string& note,
+                       const std::vector<KnobResult>& ran) {
+  auto knob_ran = [&](const std::string& name) {
+    return std::any_of(ran.begin(), ran.end(), [&](const KnobResult& k) { return k.name == name; });
+  };
   const StudyTablesFile before = tables_from_current();
   file.written_by = o.command_line;
   file.written_on = today_utc();
@@ -91,16 +96,19 @@ void write_tables_file(const StudyOptions& o, StudyTablesFile file, const std::s
   for (std::size_t i = 0; i < file.tables.size(); ++i) {
     const MeasuredTable& now = file.tables[i];
     const MeasuredTable& was = before.tables[i];
+    const bool measured = knob_ran(table_specs()[i].knob);
     const bool same = now.points.size() == was.points.size() &&
                       std::equal(now.points.begin(), now.points.end(), was.points.begin(), [](auto a, auto b) {
                         return a.setting == b.setting && a.error == b.error;
                       });
-    fmt::print(stderr, "  {}: {}{}\n", now.name, now.source == was.source ? "kept" : "measured",
+    fmt::print(stderr, "  {}: {}{}\n", now.name, measured ? "measured" : "kept",
                same ? ", numbers unchanged" : ", numbers changed");
   }
   bool costs_same = file.costs.size() == before.costs.size();
   for (std::size_t i = 0; costs_same && i < file.costs.size(); ++i) costs_same = file.costs[i].value == before.costs[i].value;
-  fmt::print(stderr, "  per-unit costs: {}{}\n", file.costs_source == before.costs_source ? "kept" : "measured",
+  const bool costs_measured =
+      std::any_of(ran.begin(), ran.end(), [](const KnobResult& k) { return k.measured_costs.has_value(); });
+  fmt::print(stderr, "  per-unit costs: {}{}\n", costs_measured ? "measured" : "kept",
              costs_same ? ", numbers unchanged" : ", numbers changed");
 }
 
@@ -276,7 +284,8 @@ int run_accuracy_study(const StudyOptions& o) {
     if (o.quick || !o.knobs.empty()) throw StudyError(kExitUsage, "--tables-from-current runs no knobs");
     write_tables_file(o, tables_from_current(),
                       "No study ran: the tables compiled into this build, written back through the writer "
-                      "(--tables-from-current); each table's source says which run measured its numbers.");
+                      "(--tables-from-current); each table's source says which run measured its numbers.",
+                      {});
     return kExitOk;
   }
   if (o.quick && !o.write_tables.empty()) {
@@ -342,16 +351,6 @@ int run_accuracy_study(const StudyOptions& o) {
     }
     results.push_back(std::move(knob));
   }
-  if (!o.write_tables.empty() && failed.empty()) {
-    write_tables_file(o,
-                      tables_from_rows(results, tables_from_current(),
-                                       fmt::format("measured by sonodem-study accuracy on {}, {}", today_utc(), machine())),
-                      "The tables (and costs) whose source names this date were measured by this run; the others "
-                      "were kept from the file it replaced.");
-    files.push_back(o.write_tables);
-  } else if (!o.write_tables.empty()) {
-    fmt::print(stderr, "sonodem-study: not writing {}: a knob failed\n", o.write_tables);
-  }
   const auto combined = out_dir / "study_accuracy.csv";
   write_csv(combined, results);
   files.push_back(combined.string());
@@ -361,6 +360,28 @@ int run_accuracy_study(const StudyOptions& o) {
     const auto summary = out_dir / "study_accuracy.txt";
     std::ofstream(summary) << report;
     files.push_back(summary.string());
+  }
+  // After the CSVs, so that a run whose tables cannot be written still
+  // leaves its rows to look at.
+  if (!o.write_tables.empty()) {
+    if (results.size() < selected.size()) {
+      fmt::print(stderr, "sonodem-study: not writing {}: a knob failed\n", o.write_tables);
+      failed.push_back(o.write_tables);
+    } else {
+      try {
+        write_tables_file(
+            o,
+            tables_from_rows(results, tables_from_current(),
+                             fmt::format("measured by sonodem-study accuracy on {}, {}", today_utc(), machine())),
+            "The tables (and costs) whose source names this date were measured by this run; the others were kept "
+            "from the file it replaced.",
+            results);
+        files.push_back(o.write_tables);
+      } catch (const std::exception& e) {
+        fmt::print(stderr, "sonodem-study: not writing {}: {}\n", o.write_tables, e.what());
+        failed.push_back(o.write_tables);
+      }
+    }
   }
   if (o.json) {
     std::string list;

@@ -262,8 +262,9 @@ std::string generated_source(const StudyTablesFile& file) {
   out += comment(file.note);
   out +=
       "// Regenerate with the full study (a few minutes; the costs want an\n"
-      "// otherwise idle machine):\n"
-      "//   build/bench/study/sonodem-study accuracy --write-tables solver/plan/study_tables.generated.hpp\n"
+      "// otherwise idle machine), from the repository's root:\n"
+      "//   build/bench/study/sonodem-study accuracy --out build/study-accuracy --write-tables "
+      "solver/plan/study_tables.generated.hpp\n"
       "// or with --knob NAME ... for those knobs' tables only, keeping the rest.\n"
       "// tests/study/test_study_tables.cpp checks that this file is what the\n"
       "// writer writes from the tables it holds.\n"

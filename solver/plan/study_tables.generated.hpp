@@ -11,8 +11,8 @@
 // The tables (and costs) whose source names this date were measured by this
 // run; the others were kept from the file it replaced.
 // Regenerate with the full study (a few minutes; the costs want an
-// otherwise idle machine):
-//   build/bench/study/sonodem-study accuracy --write-tables solver/plan/study_tables.generated.hpp
+// otherwise idle machine), from the repository's root:
+//   build/bench/study/sonodem-study accuracy --out build/study-accuracy --write-tables solver/plan/study_tables.generated.hpp
 // or with --knob NAME ... for those knobs' tables only, keeping the rest.
 // tests/study/test_study_tables.cpp checks that this file is what the
 // writer writes from the tables it holds.
