@@ -27,6 +27,17 @@ gtest_discover_tests(sonodem_regression_tests DISCOVERY_TIMEOUT 60 PROPERTIES TI
 add_test(NAME Layering.SolverIncludesOnlyWhatLiesBelow
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.py ${CMAKE_SOURCE_DIR}/solver)
 
+# The accuracy study's tables file (solver/plan/study_tables.generated.hpp)
+# is what the study's writer writes, and rows become tables by its rules.
+# The writer needs only the solver, so this runs solver-only too.
+if(TARGET sonodem_study_tables)
+  add_executable(sonodem_study_tables_tests study/test_study_tables.cpp)
+  target_link_libraries(sonodem_study_tables_tests PRIVATE sonodem_study_tables GTest::gtest_main)
+  target_compile_definitions(sonodem_study_tables_tests PRIVATE
+    SONODEM_STUDY_TABLES_FILE="${CMAKE_SOURCE_DIR}/solver/plan/study_tables.generated.hpp")
+  gtest_discover_tests(sonodem_study_tables_tests DISCOVERY_TIMEOUT 60)
+endif()
+
 if(SONODEM_SOLVER_ONLY)
   return()  # everything below needs the service side (protobuf, HDF5, SQLite, gRPC)
 endif()
@@ -66,9 +77,10 @@ endif()
 
 # The accuracy study's quick mode, as CI runs it: every knob, the CSVs, the
 # plots, and the convergence it measures (tests/study/check_study_accuracy.py
-# says what is checked and the bands).
-if(TARGET sonodem)
+# says what is checked and the bands). sonodem-study is built with the
+# benchmarks (bench/study), not in the solver-only configuration.
+if(TARGET sonodem-study)
   add_test(NAME Study.AccuracyQuick
-    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study/check_study_accuracy.py $<TARGET_FILE:sonodem>)
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study/check_study_accuracy.py $<TARGET_FILE:sonodem-study>)
   set_tests_properties(Study.AccuracyQuick PROPERTIES TIMEOUT 300)
 endif()

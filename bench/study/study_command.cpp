@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <map>
 #include <set>
@@ -14,8 +15,9 @@
 #include <thread>
 
 #include "study_knobs.hpp"
+#include "study_tables_writer.hpp"
 
-namespace sonodem::cli::study {
+namespace sonodem::study {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -58,6 +60,56 @@ std::string cpu_model() {
     }
   }
   return "unknown CPU";
+}
+
+std::string machine() { return fmt::format("{} ({} hardware threads)", cpu_model(), std::thread::hardware_concurrency()); }
+
+std::string today_utc() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[16];
+  std::strftime(text, sizeof text, "%Y-%m-%d", &utc);
+  return text;
+}
+
+// Writes the solver's tables file and says on stderr, table by table,
+// whether this run measured it and whether its numbers changed against
+// the tables compiled into this build.
+void write_tables_file(const StudyOptions& o, StudyTablesFile file, const std::string& note,
+                       const std::vector<KnobResult>& ran) {
+  auto knob_ran = [&](const std::string& name) {
+    return std::any_of(ran.begin(), ran.end(), [&](const KnobResult& k) { return k.name == name; });
+  };
+  const StudyTablesFile before = tables_from_current();
+  file.written_by = o.command_line;
+  file.written_on = today_utc();
+  file.machine = machine();
+  file.note = note;
+  const std::string text = generated_source(file);
+  {
+    std::ofstream out(o.write_tables);
+    out << text;
+    if (!out) throw StudyError(kExitFailed, fmt::format("cannot write {}", o.write_tables));
+  }
+  fmt::print(stderr, "study: wrote {}\n", o.write_tables);
+  for (std::size_t i = 0; i < file.tables.size(); ++i) {
+    const MeasuredTable& now = file.tables[i];
+    const MeasuredTable& was = before.tables[i];
+    const bool measured = knob_ran(table_specs()[i].knob);
+    const bool same = now.points.size() == was.points.size() &&
+                      std::equal(now.points.begin(), now.points.end(), was.points.begin(), [](auto a, auto b) {
+                        return a.setting == b.setting && a.error == b.error;
+                      });
+    fmt::print(stderr, "  {}: {}{}\n", now.name, measured ? "measured" : "kept",
+               same ? ", numbers unchanged" : ", numbers changed");
+  }
+  bool costs_same = file.costs.size() == before.costs.size();
+  for (std::size_t i = 0; costs_same && i < file.costs.size(); ++i) costs_same = file.costs[i].value == before.costs[i].value;
+  const bool costs_measured =
+      std::any_of(ran.begin(), ran.end(), [](const KnobResult& k) { return k.measured_costs.has_value(); });
+  fmt::print(stderr, "  per-unit costs: {}{}\n", costs_measured ? "measured" : "kept",
+             costs_same ? ", numbers unchanged" : ", numbers changed");
 }
 
 std::string table_text(const KnobResult& knob) {
@@ -126,7 +178,7 @@ const std::vector<std::string>& csv_columns() {
 
 void write_csv(const std::filesystem::path& file, const std::vector<KnobResult>& knobs) {
   std::ofstream out(file);
-  if (!out) throw CliError(kExitServerError, fmt::format("cannot write {}", file.string()));
+  if (!out) throw StudyError(kExitFailed, fmt::format("cannot write {}", file.string()));
   const auto& columns = csv_columns();
   for (std::size_t i = 0; i < columns.size(); ++i) out << (i ? "," : "") << columns[i];
   out << "\n";
@@ -151,14 +203,14 @@ void write_csv(const std::filesystem::path& file, const std::vector<KnobResult>&
       out << "\n";
     }
   }
-  if (!out) throw CliError(kExitServerError, fmt::format("cannot write {}", file.string()));
+  if (!out) throw StudyError(kExitFailed, fmt::format("cannot write {}", file.string()));
 }
 
 bool plot_knob(const KnobResult& knob, const std::filesystem::path& png) {
   static constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
   std::string pattern = (std::filesystem::temp_directory_path() / "sonodem-study-XXXXXX").string();
   if (!mkdtemp(pattern.data())) {
-    fmt::print(stderr, "sonodem: cannot create a temporary directory for {}\n", png.string());
+    fmt::print(stderr, "sonodem-study: cannot create a temporary directory for {}\n", png.string());
     return false;
   }
   const std::filesystem::path tmp = pattern;
@@ -200,7 +252,7 @@ bool plot_knob(const KnobResult& knob, const std::filesystem::path& png) {
   }
   bool ok = true;
   if (plots.empty()) {
-    fmt::print(stderr, "sonodem: {} has no positive errors to plot\n", knob.name);
+    fmt::print(stderr, "sonodem-study: {} has no positive errors to plot\n", knob.name);
     ok = false;
   } else {
     std::string script = fmt::format(
@@ -217,7 +269,7 @@ bool plot_knob(const KnobResult& knob, const std::filesystem::path& png) {
     const auto script_path = tmp / "plot.gp";
     std::ofstream(script_path) << script;
     if (std::system(fmt::format("gnuplot {} 2>&1", gp_quote(script_path.string())).c_str()) != 0) {
-      fmt::print(stderr, "sonodem: gnuplot failed to draw {}\n", png.string());
+      fmt::print(stderr, "sonodem-study: gnuplot failed to draw {}\n", png.string());
       ok = false;
     }
   }
@@ -226,7 +278,19 @@ bool plot_knob(const KnobResult& knob, const std::filesystem::path& png) {
   return ok;
 }
 
-int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
+int run_accuracy_study(const StudyOptions& o) {
+  if (o.tables_from_current) {
+    if (o.write_tables.empty()) throw StudyError(kExitUsage, "--tables-from-current needs --write-tables FILE");
+    if (o.quick || !o.knobs.empty()) throw StudyError(kExitUsage, "--tables-from-current runs no knobs");
+    write_tables_file(o, tables_from_current(),
+                      "No study ran: the tables compiled into this build, written back through the writer "
+                      "(--tables-from-current); each table's source says which run measured its numbers.",
+                      {});
+    return kExitOk;
+  }
+  if (o.quick && !o.write_tables.empty()) {
+    throw StudyError(kExitUsage, "--write-tables writes the full study's numbers: drop --quick");
+  }
   const auto& specs = knob_specs();
   std::vector<const KnobSpec*> selected;
   for (const auto& name : o.knobs) {
@@ -234,7 +298,7 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
     if (it == specs.end()) {
       std::string valid;
       for (const auto& s : specs) valid += (valid.empty() ? "" : ", ") + std::string(s.name);
-      throw CliError(kExitUsage, fmt::format("no knob '{}'; knobs: {}", name, valid));
+      throw StudyError(kExitUsage, fmt::format("no knob '{}'; knobs: {}", name, valid));
     }
     if (std::find(selected.begin(), selected.end(), &*it) == selected.end()) selected.push_back(&*it);
   }
@@ -243,15 +307,15 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
   const std::filesystem::path out_dir = o.out_dir;
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
-  if (ec) throw CliError(kExitServerError, fmt::format("cannot create {}: {}", out_dir.string(), ec.message()));
+  if (ec) throw StudyError(kExitFailed, fmt::format("cannot create {}: {}", out_dir.string(), ec.message()));
 
   const auto started = Clock::now();
   std::string report = fmt::format(
-      "sonodem study accuracy{}: {} knob(s), {} thread(s), on {} ({} hardware threads); wall times are the best of "
+      "sonodem-study accuracy{}: {} knob(s), {} thread(s), on {} ({} hardware threads); wall times are the best of "
       "repeated runs for runs under {} s, on this machine now\n",
       o.quick ? " --quick" : "", selected.size(), o.threads, cpu_model(), std::thread::hardware_concurrency(),
       o.quick ? "0.03" : "0.25");
-  if (!g.json) {
+  if (!o.json) {
     fmt::print("{}", report);
     std::fflush(stdout);
   }
@@ -259,12 +323,12 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
   std::vector<std::string> failed, files;
   for (const KnobSpec* spec : selected) {
     const auto t0 = Clock::now();
-    if (!g.json) fmt::print(stderr, "study: {} ...\n", spec->name);
+    if (!o.json) fmt::print(stderr, "study: {} ...\n", spec->name);
     KnobResult knob;
     try {
       knob = spec->run(o);
     } catch (const std::exception& e) {
-      fmt::print(stderr, "sonodem: knob {} failed: {}\n", spec->name, e.what());
+      fmt::print(stderr, "sonodem-study: knob {} failed: {}\n", spec->name, e.what());
       failed.push_back(spec->name);
       continue;
     }
@@ -273,7 +337,7 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
     std::string text = table_text(knob);
     text += fmt::format("   ({} took {:.1f} s)\n", knob.name, seconds);
     report += text;
-    if (!g.json) {
+    if (!o.json) {
       fmt::print("{}", text);
       std::fflush(stdout);
     }
@@ -297,7 +361,29 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
     std::ofstream(summary) << report;
     files.push_back(summary.string());
   }
-  if (g.json) {
+  // After the CSVs, so that a run whose tables cannot be written still
+  // leaves its rows to look at.
+  if (!o.write_tables.empty()) {
+    if (results.size() < selected.size()) {
+      fmt::print(stderr, "sonodem-study: not writing {}: a knob failed\n", o.write_tables);
+      failed.push_back(o.write_tables);
+    } else {
+      try {
+        write_tables_file(
+            o,
+            tables_from_rows(results, tables_from_current(),
+                             fmt::format("measured by sonodem-study accuracy on {}, {}", today_utc(), machine())),
+            "The tables (and costs) whose source names this date were measured by this run; the others were kept "
+            "from the file it replaced.",
+            results);
+        files.push_back(o.write_tables);
+      } catch (const std::exception& e) {
+        fmt::print(stderr, "sonodem-study: not writing {}: {}\n", o.write_tables, e.what());
+        failed.push_back(o.write_tables);
+      }
+    }
+  }
+  if (o.json) {
     std::string list;
     for (const auto& f : files) list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", f);
     std::string bad;
@@ -310,10 +396,10 @@ int cmd_study_accuracy(const GlobalOptions& g, const StudyOptions& o) {
   if (!failed.empty()) {
     std::string names;
     for (const auto& f : failed) names += (names.empty() ? "" : ", ") + f;
-    fmt::print(stderr, "sonodem: failed: {}\n", names);
-    return kExitJobFailed;
+    fmt::print(stderr, "sonodem-study: failed: {}\n", names);
+    return kExitFailed;
   }
   return kExitOk;
 }
 
-}  // namespace sonodem::cli::study
+}  // namespace sonodem::study
