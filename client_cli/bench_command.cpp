@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "acoustic/acoustic_solver.hpp"
+#include "core/thread_pool.hpp"
 #include "bubble/bubble_field.hpp"
 #include "bubble/bubble_parameters.hpp"
 #include "scene/scene.hpp"
@@ -42,12 +43,13 @@ double triad_bandwidth(int threads) {
   return best;
 }
 
+// As the acoustic stage does: the bubbles advance on the run's pool.
 struct BubbleHook final : acoustic::SourceHook {
   BubbleField* field = nullptr;
-  int threads = 1;
+  ThreadPool* pool = nullptr;
   void add_source(const acoustic::StepSource& step) override {
     field->advance(step.start_time_s, step.time_step_s, step.pressure_start_pa, step.pressure_end_pa,
-                   step.void_fraction_change, threads);
+                   step.void_fraction_change, *pool);
   }
 };
 
@@ -88,9 +90,10 @@ int cmd_bench_acoustic(const GlobalOptions& g, const BenchOptions& o) {
   for (int threads : {1, 2}) {
     acoustic::AcousticSolver solver(settings);
     BubbleField field(b, std::vector<double>(solver.fluid_cells().size(), 1e9));
+    ThreadPool pool(threads);
     BubbleHook hook;
     hook.field = &field;
-    hook.threads = threads;
+    hook.pool = &pool;
     with_bubbles[threads - 1] = measure(solver, &hook, std::max(40, o.steps / 2));
   }
   const std::size_t cells = linear.fluid_cells().size();
