@@ -14,7 +14,6 @@
 #pragma once
 
 #include <cmath>
-#include <optional>
 #include <string_view>
 
 #include "bubble/bubble_parameters.hpp"

@@ -24,13 +24,12 @@ void run_system_with(SystemLoop& loop, TangentialLaw tangential) {
 // rest_overlap_m(pair), evaluate(pair, overlap, history) and
 // sliding_normal_load_n(pair, P) (for Thornton-Yin).
 template <class Normal>
-NormalLawEntry normal_law_entry_for(std::string_view description, int history_doubles = 0) {
+NormalLawEntry normal_law_entry_for(std::string_view description) {
   NormalLawEntry e;
   e.keyword = Normal::keyword;
   e.description = description;
   e.interaction_overlap_m = &Normal::interaction_overlap_m;
   e.rest_overlap_m = &Normal::rest_overlap_m;
-  e.history_doubles = history_doubles;
   e.run_system = &run_system_with<Normal>;
   return e;
 }

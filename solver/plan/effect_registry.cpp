@@ -181,10 +181,6 @@ std::vector<std::string_view> EffectRegistry::keywords(EffectSlot slot) const {
 }
 
 void EffectRegistry::add(const EffectModel& model) {
-  if (find(model.slot, model.keyword) != nullptr) {
-    throw std::invalid_argument(
-        fmt::format("effect registry: effects.{} already has a model '{}'", slot_name(model.slot), model.keyword));
-  }
   if (model.slot == EffectSlot::kNormalContact &&
       (model.normal_law == nullptr || model.normal_law->run_system == nullptr ||
        model.normal_law->interaction_overlap_m == nullptr || model.normal_law->rest_overlap_m == nullptr)) {
@@ -200,7 +196,15 @@ void EffectRegistry::add(const EffectModel& model) {
         "at run time",
         slot_name(model.slot)));
   }
+  // The check and the insert under one lock: two threads adding the same
+  // keyword cannot both get in.
   std::lock_guard lock(mutex_);
+  for (const auto& m : models_) {
+    if (m.slot == model.slot && m.keyword == model.keyword) {
+      throw std::invalid_argument(
+          fmt::format("effect registry: effects.{} already has a model '{}'", slot_name(model.slot), model.keyword));
+    }
+  }
   models_.push_back(model);
 }
 

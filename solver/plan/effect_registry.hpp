@@ -36,8 +36,9 @@ inline constexpr unsigned kCoupledScene = 1u << 3;      // the acoustic stage an
 inline constexpr unsigned kCarrierForce = 1u << 4;      // drag or the pressure-gradient force
 }  // namespace needs
 
-// What a model reads from the fields of the run, as bits (for the docs,
-// the validate output and the tests; the stages are built from the plan).
+// What a model reads from the fields of the run, as bits: a declaration
+// for readers of the table and its tests (the stages are built from the
+// plan, not from these bits).
 namespace reads {
 inline constexpr unsigned kPressure = 1u << 0;           // p at the bubble
 inline constexpr unsigned kFluidVelocity = 1u << 1;      // the pulse's (and sound's) velocity
@@ -57,7 +58,7 @@ struct EffectModel {
   unsigned reads = 0;
   // Bubble models: |dR/dt| / c up to which the model is valid.
   double valid_wall_mach = 0;
-  // Normal contact laws: the kernels (history width, reach beyond
+  // Normal contact laws: the kernels (reach beyond
   // contact, rest overlap, the system loop).
   const dem::NormalLawEntry* normal_law = nullptr;
   // Where to stop a time step: a stage's own limit (e.g. the wave scheme's

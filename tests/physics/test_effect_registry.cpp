@@ -114,6 +114,14 @@ TEST(EffectRegistry, EverySlotHasItsModelsAndAnOffOrDefaultFirst) {
   // The bubble models' validity ranges are the registry's.
   EXPECT_DOUBLE_EQ(registry.find(EffectSlot::kBubbles, "rayleigh_plesset")->valid_wall_mach, 0.1);
   EXPECT_DOUBLE_EQ(registry.find(EffectSlot::kBubbles, "keller_miksis")->valid_wall_mach, 0.3);
+  // What a force reads: drag the fluid's velocity, the pressure-gradient
+  // force its acceleration, acoustic_flow the sound's velocity.
+  EXPECT_TRUE(registry.find(EffectSlot::kFluidForces, "drag")->reads & reads::kFluidVelocity);
+  EXPECT_TRUE(registry.find(EffectSlot::kFluidForces, "pressure_gradient")->reads & reads::kFluidAcceleration);
+  EXPECT_TRUE(registry.find(EffectSlot::kFluidForces, "acoustic_flow")->reads & reads::kAcousticVelocity);
+  // The wave solver's step is bounded by its scheme's stability limit.
+  EXPECT_FALSE(registry.find(EffectSlot::kAcoustic, "linear")->time_step_limit.empty());
+  EXPECT_TRUE(registry.find(EffectSlot::kAcoustic, "off")->time_step_limit.empty());
 }
 
 TEST(EffectRegistry, RefusesATakenKeywordAndAModelWithoutItsKernels) {

@@ -30,9 +30,6 @@ struct NormalLawEntry {
   // Overlap of a pair at rest under no load: clusters are packed at it, so
   // an adhesive cluster starts in equilibrium (JKR's delta_0, else 0).
   double (*rest_overlap_m)(const PairProperties& pair) = nullptr;
-  // Doubles of contact history the law reads and writes per pair (beyond
-  // the bonded flag every law has).
-  int history_doubles = 0;
   // Runs one system to its end with this law and the given tangential law.
   void (*run_system)(SystemLoop& loop, TangentialLaw tangential) = nullptr;
 };
