@@ -22,6 +22,10 @@ enum ExitCode : int {
 struct GlobalOptions {
   std::string server = "127.0.0.1:50051";
   bool json = false;       // -o json: stable machine output on stdout
+  std::string token;       // bearer token (--token, env SONODEM_TOKEN); "" = none
+  std::string tls_ca;      // PEM file of the CA that signed the server's certificate; "" = plain
+  std::string tls_cert;    // client certificate and key (PEM), for a server asking for mTLS
+  std::string tls_key;
 };
 
 class CliError : public std::runtime_error {

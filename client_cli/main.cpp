@@ -19,12 +19,19 @@ using namespace sonodem::cli;
 int main(int argc, char** argv) {
   GlobalOptions g;
   if (const char* env = std::getenv("SONODEM_SERVER"); env && *env) g.server = env;
+  if (const char* env = std::getenv("SONODEM_TOKEN"); env && *env) g.token = env;
   std::string output = "text";
 
   CLI::App app{"sonodem: ultrasonic melt processing simulations (SonoDEM)"};
   app.require_subcommand(1);
   app.fallthrough();  // global options (-o json, --server) may follow the subcommand
   app.add_option("--server", g.server, "sonodem-server address (env SONODEM_SERVER)")->capture_default_str();
+  // The token is better given in SONODEM_TOKEN: a command line is visible to
+  // every user of the machine (ps).
+  app.add_option("--token", g.token, "bearer token for a server with --auth-tokens (env SONODEM_TOKEN)");
+  app.add_option("--tls-ca", g.tls_ca, "PEM file of the CA of the server's certificate: connect with TLS");
+  app.add_option("--tls-cert", g.tls_cert, "client certificate (PEM) for a server that asks for one (mTLS)");
+  app.add_option("--tls-key", g.tls_key, "the client certificate's private key (PEM)");
   app.add_option("-o,--output", output, "output format on stdout")
       ->check(CLI::IsMember({"text", "json"}))
       ->capture_default_str();

@@ -7,17 +7,45 @@
 
 namespace sonodem::cli {
 
-RemoteClient::RemoteClient(const GlobalOptions& options) : address_(options.server) {
+namespace {
+
+std::shared_ptr<grpc::ChannelCredentials> channel_credentials(const GlobalOptions& options) {
+  if (options.tls_ca.empty()) {
+    if (!options.tls_cert.empty() || !options.tls_key.empty()) {
+      throw CliError(kExitUsage, "--tls-cert and --tls-key need --tls-ca (the CA of the server's certificate)");
+    }
+    return grpc::InsecureChannelCredentials();
+  }
+  if (options.tls_cert.empty() != options.tls_key.empty()) {
+    throw CliError(kExitUsage, "--tls-cert and --tls-key go together (a client certificate and its key)");
+  }
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = read_file(options.tls_ca);
+  if (!options.tls_cert.empty()) {
+    ssl.pem_cert_chain = read_file(options.tls_cert);
+    ssl.pem_private_key = read_file(options.tls_key);
+  }
+  return grpc::SslCredentials(ssl);
+}
+
+}  // namespace
+
+RemoteClient::RemoteClient(const GlobalOptions& options) : address_(options.server), token_(options.token) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(64 << 20);
-  channel_ = grpc::CreateCustomChannel(address_, grpc::InsecureChannelCredentials(), args);
+  channel_ = grpc::CreateCustomChannel(address_, channel_credentials(options), args);
   stub_ = v1::SimulationService::NewStub(channel_);
 }
 
 std::unique_ptr<grpc::ClientContext> RemoteClient::unary_context() const {
   auto ctx = std::make_unique<grpc::ClientContext>();
   ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  authorize(*ctx);
   return ctx;
+}
+
+void RemoteClient::authorize(grpc::ClientContext& context) const {
+  if (!token_.empty()) context.AddMetadata("authorization", "Bearer " + token_);
 }
 
 void RemoteClient::check(const grpc::Status& status, const std::string& what) const {
@@ -40,6 +68,9 @@ void RemoteClient::check(const grpc::Status& status, const std::string& what) co
       }
       throw CliError(kExitInvalidScene, fmt::format("{}: {}", what, message));
     }
+    case grpc::StatusCode::UNAUTHENTICATED:
+      throw CliError(kExitServerError,
+                     fmt::format("{}: {} (give a token with --token or SONODEM_TOKEN)", what, status.error_message()));
     case grpc::StatusCode::NOT_FOUND:
       throw CliError(kExitNotFound, fmt::format("{}: {}", what, status.error_message()));
     default:
@@ -50,6 +81,7 @@ void RemoteClient::check(const grpc::Status& status, const std::string& what) co
 
 void download_results(RemoteClient& client, const std::string& job_id, const std::string& path) {
   grpc::ClientContext ctx;
+  client.authorize(ctx);
   v1::DownloadResultsRequest request;
   request.set_job_id(job_id);
   auto reader = client.stub().DownloadResults(&ctx, request);

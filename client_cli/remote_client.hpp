@@ -16,8 +16,12 @@ class RemoteClient {
  public:
   explicit RemoteClient(const GlobalOptions& options);
   v1::SimulationService::Stub& stub() { return *stub_; }
-  // A context with the unary deadline set.
+  // A context with the unary deadline set (and the token, as authorize()).
   std::unique_ptr<grpc::ClientContext> unary_context() const;
+  // Adds the bearer token to a call's metadata. Per call rather than as
+  // channel credentials: gRPC sends call credentials only over TLS, and a
+  // loopback server may check tokens without TLS.
+  void authorize(grpc::ClientContext& context) const;
   // Throws CliError unless ok: unreachable -> 3, INVALID_ARGUMENT -> 4
   // (with every field violation listed), NOT_FOUND -> 5, others -> 6.
   void check(const grpc::Status& status, const std::string& what) const;
@@ -25,6 +29,7 @@ class RemoteClient {
 
  private:
   std::string address_;
+  std::string token_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::SimulationService::Stub> stub_;
 };

@@ -33,6 +33,7 @@ v1::Job get_job(RemoteClient& client, const std::string& job_id) {
 int follow(const GlobalOptions& g, RemoteClient& client, const std::string& job_id, bool show_progress) {
   install_interrupt_handler();
   grpc::ClientContext ctx;
+  client.authorize(ctx);
   v1::WatchJobRequest request;
   request.set_job_id(job_id);
   std::atomic<bool> finished{false};

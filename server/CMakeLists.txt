@@ -17,7 +17,10 @@ target_compile_options(sonodem_store PRIVATE -Wall -Wextra)
 file(GLOB SONODEM_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/service/*.cpp)
 add_library(sonodem_service STATIC ${SONODEM_SERVICE_SOURCES})
 target_include_directories(sonodem_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(sonodem_service PUBLIC sonodem_io sonodem_store gRPC::grpc++)
+# libcrypto for the tokens' SHA-256: the system OpenSSL that Debian's gRPC
+# links itself (no second SSL library in the process).
+find_package(OpenSSL REQUIRED)
+target_link_libraries(sonodem_service PUBLIC sonodem_io sonodem_store gRPC::grpc++ PRIVATE OpenSSL::Crypto)
 target_compile_options(sonodem_service PRIVATE -Wall -Wextra)
 
 # Reflection only in the executable: gRPC's reflection library carries its

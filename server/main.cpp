@@ -5,6 +5,11 @@
 // SIGTERM or SIGINT drains: new submits get UNAVAILABLE, running jobs get
 // --drain-timeout-s to finish, then are stopped and put back in the queue
 // for the next start.
+//
+// Exposed beyond loopback it needs TLS (--tls-cert/--tls-key, optionally
+// --tls-client-ca for client certificates) and bearer tokens
+// (--auth-tokens); it refuses to start without them unless told
+// --insecure-no-auth / --insecure-no-tls (README: "Running the server exposed").
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
@@ -12,11 +17,16 @@
 #include <grpcpp/health_check_service_interface.h>
 
 #include <csignal>
+#include <filesystem>
 #include <fstream>
+#include <optional>
+#include <sstream>
 #include <thread>
 
+#include "service/error_hygiene.hpp"
 #include "service/job_manager.hpp"
 #include "service/simulation_service.hpp"
+#include "service/token_table.hpp"
 
 namespace {
 
@@ -30,7 +40,75 @@ struct ServerOptions {
   double drain_timeout_s = 30.0;
   double acoustic_cache_gib = 4.0;
   std::string port_file;
+  // Access.
+  std::string auth_tokens;
+  std::string tls_cert, tls_key, tls_client_ca;
+  bool insecure_no_auth = false;
+  bool insecure_no_tls = false;
+  bool reflection = false;
+  int max_queued_per_user = 0;
+  int max_running_per_user = 0;
+  // gRPC resource limits.
+  int max_concurrent_streams = 100;
+  int max_message_mib = 64;
+  double keepalive_time_s = 60;
+  double keepalive_timeout_s = 20;
+  double max_connection_idle_s = 600;
 };
+
+// Whether the listen address reaches only this machine.
+bool is_loopback(const std::string& listen) {
+  std::string host = listen.substr(0, listen.rfind(':'));
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+std::string read_pem(const std::string& option, const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(fmt::format("{} {}: cannot read the file", option, path));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (text.str().find("-----BEGIN ") == std::string::npos) {
+    throw std::runtime_error(fmt::format("{} {}: not a PEM file (no -----BEGIN line)", option, path));
+  }
+  return text.str();
+}
+
+std::shared_ptr<grpc::ServerCredentials> server_credentials(const ServerOptions& opt) {
+  if (opt.tls_cert.empty()) return grpc::InsecureServerCredentials();
+  grpc::SslServerCredentialsOptions ssl(opt.tls_client_ca.empty()
+                                            ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+                                            : GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  ssl.pem_key_cert_pairs.push_back({read_pem("--tls-key", opt.tls_key), read_pem("--tls-cert", opt.tls_cert)});
+  if (!opt.tls_client_ca.empty()) ssl.pem_root_certs = read_pem("--tls-client-ca", opt.tls_client_ca);
+  return grpc::SslServerCredentials(ssl);
+}
+
+// Refuses an exposed server without TLS or tokens unless the operator
+// said so; returns the warnings to print.
+std::vector<std::string> check_exposure(const ServerOptions& opt) {
+  std::vector<std::string> warnings;
+  if (is_loopback(opt.listen)) return warnings;
+  if (opt.auth_tokens.empty()) {
+    if (!opt.insecure_no_auth) {
+      throw std::runtime_error(fmt::format(
+          "--listen {} is not a loopback address and there is no --auth-tokens: anyone reaching the port "
+          "could read and cancel every job; give --auth-tokens FILE, or --insecure-no-auth to accept that",
+          opt.listen));
+    }
+    warnings.push_back(fmt::format("WARNING: listening on {} without authentication (--insecure-no-auth)", opt.listen));
+  }
+  if (opt.tls_cert.empty()) {
+    if (!opt.insecure_no_tls) {
+      throw std::runtime_error(fmt::format(
+          "--listen {} is not a loopback address and there is no --tls-cert: tokens and results would "
+          "cross the network in clear; give --tls-cert/--tls-key, or --insecure-no-tls to accept that",
+          opt.listen));
+    }
+    warnings.push_back(fmt::format("WARNING: listening on {} without TLS (--insecure-no-tls)", opt.listen));
+  }
+  return warnings;
+}
 
 }  // namespace
 
@@ -64,6 +142,50 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   app.add_option("--port-file", opt.port_file, "write the bound port here once listening");
+  app.add_option("--auth-tokens", opt.auth_tokens,
+                 "users and their tokens' hashes, lines 'sha256:<hex> <user> [admin]': every call needs "
+                 "'authorization: Bearer <token>', and sees only its user's jobs")
+      ->check(CLI::ExistingFile);
+  auto* cert = app.add_option("--tls-cert", opt.tls_cert, "serve TLS with this certificate chain (PEM)")
+                   ->check(CLI::ExistingFile);
+  auto* key = app.add_option("--tls-key", opt.tls_key, "the private key of --tls-cert (PEM)")->check(CLI::ExistingFile);
+  cert->needs(key);
+  key->needs(cert);
+  app.add_option("--tls-client-ca", opt.tls_client_ca,
+                 "require client certificates signed by this CA (PEM): mutual TLS")
+      ->check(CLI::ExistingFile)
+      ->needs(cert);
+  app.add_flag("--insecure-no-auth", opt.insecure_no_auth,
+               "allow a non-loopback --listen without --auth-tokens (anyone reaching the port sees every job)");
+  app.add_flag("--insecure-no-tls", opt.insecure_no_tls,
+               "allow a non-loopback --listen without TLS (tokens and results in clear)");
+  app.add_flag("--reflection", opt.reflection,
+               "serve gRPC reflection even with --auth-tokens (it is on without them, off with them)");
+  app.add_option("--max-queued-per-user", opt.max_queued_per_user,
+                 "queued jobs one user may have; more are refused (RESOURCE_EXHAUSTED); 0: no quota")
+      ->check(CLI::Range(0, 1000000))
+      ->capture_default_str();
+  app.add_option("--max-running-per-user", opt.max_running_per_user,
+                 "jobs of one user running at once; the user's others wait while other users' run; 0: no quota")
+      ->check(CLI::Range(0, 256))
+      ->capture_default_str();
+  app.add_option("--max-concurrent-streams", opt.max_concurrent_streams, "concurrent calls per connection (HTTP/2)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--max-message-mib", opt.max_message_mib, "largest request or response message, MiB")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  app.add_option("--keepalive-time-s", opt.keepalive_time_s,
+                 "ping an idle connection after this long, to find dead peers")
+      ->check(CLI::Range(1.0, 86400.0))
+      ->capture_default_str();
+  app.add_option("--keepalive-timeout-s", opt.keepalive_timeout_s, "close a connection whose ping is unanswered this long")
+      ->check(CLI::Range(1.0, 3600.0))
+      ->capture_default_str();
+  app.add_option("--max-connection-idle-s", opt.max_connection_idle_s,
+                 "close a connection with no call in progress after this long (watch streams are calls)")
+      ->check(CLI::Range(1.0, 864000.0))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -79,8 +201,18 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   try {
+    const std::vector<std::string> warnings = check_exposure(opt);
+    std::optional<sonodem::service::TokenTable> tokens;
+    if (!opt.auth_tokens.empty()) tokens = sonodem::service::TokenTable::load(opt.auth_tokens);
+    // Absolute, so every path the server builds is, and error messages can
+    // cut it out (error_hygiene.hpp).
+    const std::filesystem::path data_dir = std::filesystem::absolute(opt.data_dir).lexically_normal();
+    sonodem::service::set_private_data_dir(data_dir);
+
     sonodem::service::ManagerOptions mo;
-    mo.data_dir = opt.data_dir;
+    mo.data_dir = data_dir;
+    mo.max_queued_per_user = opt.max_queued_per_user;
+    mo.max_running_per_user = opt.max_running_per_user;
     mo.workers = opt.workers;
     mo.max_queued = opt.max_queue;
     mo.max_attempts = opt.max_attempts;
@@ -89,16 +221,29 @@ int main(int argc, char** argv) {
                              ? opt.threads_per_job
                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / opt.workers);
     sonodem::service::JobManager manager(mo);
-    sonodem::service::SimulationService service(manager);
+    sonodem::service::SimulationService service(manager, tokens ? &*tokens : nullptr);
 
     grpc::EnableDefaultHealthCheckService(true);
-    grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+    // Reflection lists the API to anyone: off when access is controlled,
+    // unless asked for. The plugin registers itself for every builder made
+    // after this call, so it is called only when wanted.
+    const bool reflection = !tokens || opt.reflection;
+    if (reflection) grpc::reflection::InitProtoReflectionServerBuilderPlugin();
     grpc::ServerBuilder builder;
     int port = 0;
-    builder.AddListeningPort(opt.listen, grpc::InsecureServerCredentials(), &port);
+    builder.AddListeningPort(opt.listen, server_credentials(opt), &port);
     builder.RegisterService(&service);
-    builder.SetMaxSendMessageSize(64 << 20);
-    builder.SetMaxReceiveMessageSize(64 << 20);
+    builder.SetMaxSendMessageSize(opt.max_message_mib << 20);
+    builder.SetMaxReceiveMessageSize(opt.max_message_mib << 20);
+    const auto ms = [](double s) { return static_cast<int>(s * 1000.0); };
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONCURRENT_STREAMS, opt.max_concurrent_streams);
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, ms(opt.keepalive_time_s));
+    builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, ms(opt.keepalive_timeout_s));
+    builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS, ms(opt.max_connection_idle_s));
+    // A client pinging more often than every 10 s with no data is told to
+    // go away (GOAWAY), so pings cannot be used to keep the server busy.
+    builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
+    for (const auto& w : warnings) fmt::print(stderr, "sonodem-server: {}\n", w);
     std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
     if (!server || port == 0) {
       fmt::print(stderr, "sonodem-server: cannot listen on {}\n", opt.listen);
@@ -106,8 +251,9 @@ int main(int argc, char** argv) {
     }
     manager.start();
     server->GetHealthCheckService()->SetServingStatus(true);
-    fmt::print("sonodem-server: listening on port {} (data dir {}, {} workers)\n", port, opt.data_dir,
-               opt.workers);
+    fmt::print("sonodem-server: listening on port {} (data dir {}, {} workers, {}, {})\n", port, opt.data_dir,
+               opt.workers, opt.tls_cert.empty() ? "no TLS" : opt.tls_client_ca.empty() ? "TLS" : "mutual TLS",
+               tokens ? fmt::format("{} users with tokens", tokens->size()) : std::string("no authentication"));
     std::fflush(stdout);
     if (!opt.port_file.empty()) {
       // Written then renamed, so a reader never sees a half-written port.

@@ -8,7 +8,8 @@
 
 namespace sonodem::service {
 
-DownloadReactor* DownloadReactor::start(JobBackend& jobs, const v1::DownloadResultsRequest& request) {
+DownloadReactor* DownloadReactor::start(JobBackend& jobs, const Caller& caller,
+                                        const v1::DownloadResultsRequest& request) {
   constexpr std::uint32_t kDefaultChunk = 1u << 20, kMaxChunk = 4u << 20;
   auto* reactor = new DownloadReactor();
   const grpc::Status status = guarded([&] {
@@ -18,7 +19,7 @@ DownloadReactor* DownloadReactor::start(JobBackend& jobs, const v1::DownloadResu
       throw ServiceError(ErrorCode::kInvalidArgument, fmt::format("chunk_bytes = {}: at most {}", chunk, kMaxChunk),
                          {{"chunk_bytes", std::to_string(chunk), fmt::format("[1, {}]", kMaxChunk), ""}});
     }
-    const auto path = jobs.result_path(request.job_id());
+    const auto path = jobs.result_path(caller, request.job_id());
     reactor->in_.open(path, std::ios::binary);
     if (!reactor->in_) throw ServiceError(ErrorCode::kInternal, fmt::format("cannot open {}", path.string()));
     reactor->total_ = std::filesystem::file_size(path);

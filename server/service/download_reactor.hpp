@@ -19,7 +19,7 @@ class DownloadReactor final : public grpc::ServerWriteReactor<v1::FileChunk> {
   // job, not ended, no file, a chunk size over the limit) finishes the
   // stream with that status. gRPC owns the reactor; it deletes itself in
   // OnDone.
-  static DownloadReactor* start(JobBackend& jobs, const v1::DownloadResultsRequest& request);
+  static DownloadReactor* start(JobBackend& jobs, const Caller& caller, const v1::DownloadResultsRequest& request);
 
   void OnWriteDone(bool ok) override;
   void OnDone() override { delete this; }

@@ -114,15 +114,31 @@ void JobManager::check_request_id(const std::string& request_id) {
   }
 }
 
-v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
+// Per-user quota of queued jobs (sweep parents occupy no place of their
+// own: their children do). Checked before an insert; like the global
+// --max-queue, two submits at once may both pass (the store takes each
+// insert alone), so a user can go over by the number of concurrent submits.
+void JobManager::check_user_quota(const Caller& caller, std::int64_t adding) {
+  if (options_.max_queued_per_user <= 0) return;
+  const auto queued = store_.count({JobState::kQueued}, caller.user, /*runnable_only=*/true);
+  if (queued + adding > options_.max_queued_per_user) {
+    throw ServiceError(ErrorCode::kResourceExhausted,
+                       fmt::format("user '{}' has {} queued jobs and this adds {}: over the quota of {} "
+                                   "queued jobs per user (--max-queued-per-user); try again when some "
+                                   "have started",
+                                   caller.user, queued, adding, options_.max_queued_per_user));
+  }
+}
+
+v1::SubmitJobResponse JobManager::submit(const Caller& caller, const v1::SubmitJobRequest& original) {
   if (draining()) throw ServiceError(ErrorCode::kUnavailable, "the server is shutting down");
   // A pulse from another job's results becomes the table it names first,
   // so the stored scene never depends on that job again.
   v1::SubmitJobRequest request = original;
-  const io::JobResultLocator locate = [this](const std::string& job_id,
-                                             std::string& why) -> std::optional<std::filesystem::path> {
+  const io::JobResultLocator locate = [this, &caller](const std::string& job_id,
+                                                      std::string& why) -> std::optional<std::filesystem::path> {
     const auto record = store_.get(job_id);
-    if (!record) {
+    if (!record || !caller.may_see(record->owner)) {  // another user's results are not there for this one
       why = "no such job";
       return std::nullopt;
     }
@@ -136,7 +152,7 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
     throw ServiceError(ErrorCode::kInvalidArgument, fmt::format("invalid scene: {}", io::describe({*problem})),
                        {*problem});
   }
-  if (io::has_sweep(request.scene(), request.sweep())) return submit_sweep(request);
+  if (io::has_sweep(request.scene(), request.sweep())) return submit_sweep(caller, request);
   // Admission: the one validation of this scene. What is stored is its
   // canonical form (every default explicit), and the parsed copy goes to
   // the scene cache, so neither GetJob nor the worker parses or prepares
@@ -156,8 +172,9 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
 
   check_request_id(request.request_id());
   auto existing = request.request_id().empty() ? std::nullopt
-                                                : store_.find_by_request_id(request.request_id());
+                                                : store_.find_by_request_id(request.request_id(), caller.user);
   if (!existing) {
+    check_user_quota(caller, 1);
     if (store_.count({JobState::kQueued}) >= options_.max_queued) {
       throw ServiceError(ErrorCode::kResourceExhausted,
                          fmt::format("the queue is full ({} jobs waiting); try again later",
@@ -166,7 +183,7 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
     // Cached before the row exists, so no worker can claim it uncached.
     scene_cache_.put(prepared.canonical_json, prepared.validated);
     auto inserted = store_.insert_queued({request.scene().name(), request.request_id(),
-                                          prepared.canonical_json, now_ms()});
+                                          prepared.canonical_json, now_ms(), caller.user});
     if (inserted.inserted) {
       {
         std::lock_guard lock(mutex_);
@@ -191,7 +208,7 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
 
 // A sweep: the parent (the base scene with its sweep, which runs nothing)
 // and one child per combination, stored in one transaction.
-v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& request) {
+v1::SubmitJobResponse JobManager::submit_sweep(const Caller& caller, const v1::SubmitJobRequest& request) {
   const io::SweepPlan plan = io::plan_sweep(request.scene(), request.sweep(), "request.sweep");
   if (!plan.violations.empty()) {
     throw ServiceError(ErrorCode::kInvalidArgument,
@@ -212,8 +229,9 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
 
   check_request_id(request.request_id());
   auto existing = request.request_id().empty() ? std::nullopt
-                                                : store_.find_by_request_id(request.request_id());
+                                                : store_.find_by_request_id(request.request_id(), caller.user);
   if (!existing) {
+    check_user_quota(caller, static_cast<std::int64_t>(plan.children.size()));
     const auto queued = store_.count({JobState::kQueued});
     if (queued + static_cast<std::int64_t>(plan.children.size()) > options_.max_queued) {
       throw ServiceError(ErrorCode::kResourceExhausted,
@@ -227,12 +245,14 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
     for (const auto& child : plan.children) {
       v1::Job point;  // the child's swept values, kept as a partial Job like the report
       for (const auto& v : child.point) *point.add_sweep_point() = v;
-      children.push_back({{request.scene().name(), "", child.prepared.canonical_json, now}, point.SerializeAsString()});
+      children.push_back({{request.scene().name(), "", child.prepared.canonical_json, now, caller.user},
+                          point.SerializeAsString()});
     }
     // Cached before the rows exist, so no worker can claim a child uncached.
     scene_cache_.put(parent_json, parent_scene);
     for (const auto& child : plan.children) scene_cache_.put(child.prepared.canonical_json, child.prepared.validated);
-    auto inserted = store_.insert_sweep({request.scene().name(), request.request_id(), parent_json, now}, children);
+    auto inserted = store_.insert_sweep({request.scene().name(), request.request_id(), parent_json, now, caller.user},
+                                        children);
     if (inserted.inserted) {
       {
         std::lock_guard lock(mutex_);
@@ -261,9 +281,21 @@ store::JobRecord JobManager::must_get(const std::string& job_id) {
   return *record;
 }
 
-v1::Job JobManager::get(const std::string& job_id) { return to_job(must_get(job_id), true); }
+// Another user's job reads exactly like a missing one: NOT_FOUND with the
+// same message, so a caller learns nothing of other users' jobs.
+store::JobRecord JobManager::must_get(const Caller& caller, const std::string& job_id) {
+  auto record = store_.get(job_id);
+  if (!record || !caller.may_see(record->owner)) {
+    throw ServiceError(ErrorCode::kNotFound, fmt::format("no job '{}'", job_id));
+  }
+  return *record;
+}
 
-v1::ListJobsResponse JobManager::list(const v1::ListJobsRequest& request) {
+v1::Job JobManager::get(const Caller& caller, const std::string& job_id) {
+  return to_job(must_get(caller, job_id), true);
+}
+
+v1::ListJobsResponse JobManager::list(const Caller& caller, const v1::ListJobsRequest& request) {
   int page_size = request.page_size() == 0 ? kDefaultPageSize : request.page_size();
   if (page_size < 0 || page_size > kMaxPageSize) {
     throw ServiceError(ErrorCode::kInvalidArgument,
@@ -288,7 +320,8 @@ v1::ListJobsResponse JobManager::list(const v1::ListJobsRequest& request) {
     states.push_back(static_cast<JobState>(s));
   }
   // One row more than asked tells whether another page follows.
-  auto rows = store_.list(states, before_seq, page_size + 1);
+  auto rows = store_.list(states, before_seq, page_size + 1,
+                          caller.admin ? std::nullopt : std::optional<std::string>(caller.user));
   v1::ListJobsResponse response;
   const bool more = static_cast<int>(rows.size()) > page_size;
   if (more) rows.resize(page_size);
@@ -297,11 +330,11 @@ v1::ListJobsResponse JobManager::list(const v1::ListJobsRequest& request) {
   return response;
 }
 
-v1::Job JobManager::cancel(const std::string& job_id) {
+v1::Job JobManager::cancel(const Caller& caller, const std::string& job_id) {
   // Retried because a worker may claim or finish the job between our read
   // and our compare-and-set.
   for (int attempt = 0; attempt < 8; ++attempt) {
-    const auto record = must_get(job_id);
+    const auto record = must_get(caller, job_id);
     if (record.is_sweep) return cancel_sweep(record);
     switch (record.state) {
       case JobState::kQueued: {
@@ -402,8 +435,9 @@ v1::JobEvent JobManager::current_event(const std::string& job_id, std::int64_t s
   return make_event_locked(job, nullptr, since_revision);
 }
 
-std::unique_ptr<Subscription> JobManager::subscribe(const std::string& job_id, std::int64_t since_revision,
-                                                    JobEventCallback callback) {
+std::unique_ptr<Subscription> JobManager::subscribe(const Caller& caller, const std::string& job_id,
+                                                    std::int64_t since_revision, JobEventCallback callback) {
+  must_get(caller, job_id);  // NOT_FOUND for another user's job, before anything is sent
   return subscriptions_->subscribe(job_id, since_revision, std::move(callback),
                                    [this, &job_id](std::int64_t since) { return current_event(job_id, since); });
 }
@@ -419,8 +453,8 @@ void JobManager::publish_change(const store::JobRecord& record) {
 
 // ---- results -----------------------------------------------------------
 
-std::filesystem::path JobManager::result_path(const std::string& job_id) {
-  const auto record = must_get(job_id);
+std::filesystem::path JobManager::result_path(const Caller& caller, const std::string& job_id) {
+  const auto record = must_get(caller, job_id);
   if (record.is_sweep) {
     std::string ids;
     for (const auto& c : store_.children(job_id)) ids += (ids.empty() ? "" : ", ") + c.id;
@@ -452,7 +486,7 @@ void JobManager::worker_loop(int /*index*/) {
     }
     std::optional<store::JobRecord> claimed;
     try {
-      claimed = store_.claim_next(now_ms());
+      claimed = store_.claim_next(now_ms(), options_.max_running_per_user);
     } catch (const std::exception& e) {
       fmt::print(stderr, "sonodem-server: claim failed: {}\n", e.what());
     }

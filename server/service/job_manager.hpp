@@ -43,6 +43,10 @@ struct ManagerOptions {
   int workers = 2;
   int max_queued = 1000;        // QUEUED jobs beyond this: RESOURCE_EXHAUSTED
   int max_attempts = 3;         // worker starts per job before a crash loop is FAILED
+  // Per-user quotas (0: none). Queued: a submit over it is RESOURCE_EXHAUSTED.
+  // Running: a user's further jobs wait in the queue while others' run.
+  int max_queued_per_user = 0;
+  int max_running_per_user = 0;
   std::size_t samples_kept = 512;  // progress samples kept per job for watchers
   int threads_per_job = 1;         // threads one job's independent particle systems may use
   // Acoustic-stage records kept in data_dir/acoustic-cache for reuse by
@@ -64,10 +68,12 @@ class JobManager final : public JobBackend {
   void start();
 
   // Throws ServiceError on every failure below.
-  v1::SubmitJobResponse submit(const v1::SubmitJobRequest& request) override;
-  v1::Job get(const std::string& job_id) override;
-  v1::ListJobsResponse list(const v1::ListJobsRequest& request) override;
-  v1::Job cancel(const std::string& job_id) override;
+  // Every job belongs to the caller that submitted it (a sweep's children
+  // to the sweep's); a caller sees only their own (an admin everyone's).
+  v1::SubmitJobResponse submit(const Caller& caller, const v1::SubmitJobRequest& request) override;
+  v1::Job get(const Caller& caller, const std::string& job_id) override;
+  v1::ListJobsResponse list(const Caller& caller, const v1::ListJobsRequest& request) override;
+  v1::Job cancel(const Caller& caller, const std::string& job_id) override;
 
   // Calls `callback` with the job's event now (the samples after
   // since_revision) before returning, then at every revision change with
@@ -75,12 +81,12 @@ class JobManager final : public JobBackend {
   // change, one call at a time, in revision order, without the manager's
   // lock held. NOT_FOUND for an unknown job. Destroying the handle
   // unsubscribes; it may outlive the manager.
-  std::unique_ptr<Subscription> subscribe(const std::string& job_id, std::int64_t since_revision,
-                                          JobEventCallback callback) override;
+  std::unique_ptr<Subscription> subscribe(const Caller& caller, const std::string& job_id,
+                                          std::int64_t since_revision, JobEventCallback callback) override;
 
   // The result file of an ended job (FAILED_PRECONDITION before it ends,
   // NOT_FOUND if the job wrote none).
-  std::filesystem::path result_path(const std::string& job_id) override;
+  std::filesystem::path result_path(const Caller& caller, const std::string& job_id) override;
 
   // Graceful stop (SIGTERM): refuse new jobs, stop claiming, give running
   // jobs up to `timeout` to finish, then stop them and put them back in the
@@ -104,7 +110,8 @@ class JobManager final : public JobBackend {
     std::chrono::steady_clock::time_point last_persist{};
   };
 
-  v1::SubmitJobResponse submit_sweep(const v1::SubmitJobRequest& request);
+  v1::SubmitJobResponse submit_sweep(const Caller& caller, const v1::SubmitJobRequest& request);
+  void check_user_quota(const Caller& caller, std::int64_t adding);
   void check_request_id(const std::string& request_id);
   v1::Job cancel_sweep(const store::JobRecord& record);
   // A sweep parent's children, table and progress, onto `job`.
@@ -124,6 +131,7 @@ class JobManager final : public JobBackend {
   v1::JobEvent make_event_locked(const v1::Job& job, const std::deque<v1::Progress>* samples,
                                  std::int64_t since_revision);
   store::JobRecord must_get(const std::string& job_id);
+  store::JobRecord must_get(const Caller& caller, const std::string& job_id);  // NOT_FOUND if not the caller's
   void finish_live(const std::string& job_id, const store::JobRecord& final_record);
   // Tells the job's subscribers about a change; never with mutex_ held.
   void publish(const std::string& job_id);

@@ -5,9 +5,18 @@
 // before they return, WatchJob follows the backend's subscription
 // (watch_reactor.hpp), DownloadResults reads the next chunk when the
 // previous one is out (download_reactor.hpp).
+//
+// Authentication: with a TokenTable, every call must carry
+// "authorization: Bearer <token>" of a known user (UNAUTHENTICATED
+// otherwise, before the request is looked at), and acts as that user.
+// Without one, every call is the "local" user with an admin's view (the
+// behaviour of a server before authentication existed).
 #pragma once
 
+#include <optional>
+
 #include "service/job_backend.hpp"
+#include "service/token_table.hpp"
 #include "service/watch_reactor.hpp"
 #include "sonodem/v1/job_service.grpc.pb.h"
 
@@ -15,7 +24,8 @@ namespace sonodem::service {
 
 class SimulationService final : public v1::SimulationService::CallbackService {
  public:
-  explicit SimulationService(JobBackend& jobs) : jobs_(jobs) {}
+  // `tokens` (may be null: no authentication) must outlive the service.
+  explicit SimulationService(JobBackend& jobs, const TokenTable* tokens = nullptr) : jobs_(jobs), tokens_(tokens) {}
 
   grpc::ServerUnaryReactor* SubmitJob(grpc::CallbackServerContext*, const v1::SubmitJobRequest*,
                                       v1::SubmitJobResponse*) override;
@@ -36,7 +46,14 @@ class SimulationService final : public v1::SimulationService::CallbackService {
   void stop_streams() { watches_.stop_all(); }
 
  private:
+  // The caller of a call, or nullopt with `refusal` set.
+  std::optional<Caller> authenticate(const grpc::CallbackServerContext& context, grpc::Status& refusal) const;
+  // Runs a unary handler's body as the authenticated caller.
+  template <class Body>
+  grpc::ServerUnaryReactor* unary(grpc::CallbackServerContext* context, Body&& body);
+
   JobBackend& jobs_;
+  const TokenTable* tokens_;
   WatchStreams watches_;
 };
 

@@ -2,15 +2,26 @@
 
 #include "io/hdf5_result_reader.hpp"
 #include "io/scene_codec.hpp"
+#include "service/error_hygiene.hpp"
 
 namespace sonodem::service {
 
+grpc::Status public_status(grpc::StatusCode code, std::string_view message, const std::string& details) {
+  if (details.empty()) return grpc::Status(code, public_message(message));
+  return grpc::Status(code, public_message(message), details);
+}
+
 grpc::Status to_status(const ServiceError& e) {
   const auto code = static_cast<grpc::StatusCode>(static_cast<int>(e.code()));
-  if (e.violations().empty()) return grpc::Status(code, e.what());
+  if (e.violations().empty()) return public_status(code, e.what());
   v1::ErrorDetails details;
-  for (const auto& v : e.violations()) *details.add_field_violations() = io::to_proto(v);
-  return grpc::Status(code, e.what(), details.SerializeAsString());
+  for (const auto& v : e.violations()) {
+    auto* out = details.add_field_violations();
+    *out = io::to_proto(v);
+    out->set_value(public_message(out->value()));
+    out->set_description(public_message(out->description()));
+  }
+  return public_status(code, e.what(), details.SerializeAsString());
 }
 
 grpc::Status status_of_current_exception() {
@@ -19,11 +30,11 @@ grpc::Status status_of_current_exception() {
   } catch (const ServiceError& e) {
     return to_status(e);
   } catch (const io::ResultFileError& e) {
-    return grpc::Status(grpc::StatusCode::NOT_FOUND, e.what());
+    return public_status(grpc::StatusCode::NOT_FOUND, e.what());
   } catch (const std::exception& e) {
-    return grpc::Status(grpc::StatusCode::INTERNAL, e.what());
+    return public_status(grpc::StatusCode::INTERNAL, e.what());
   } catch (...) {
-    return grpc::Status(grpc::StatusCode::INTERNAL, "unknown error");
+    return public_status(grpc::StatusCode::INTERNAL, "unknown error");
   }
 }
 

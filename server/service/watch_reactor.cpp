@@ -1,5 +1,7 @@
 #include "service/watch_reactor.hpp"
 
+#include "service/error_hygiene.hpp"
+
 #include <utility>
 
 #include "service/status_mapping.hpp"
@@ -54,7 +56,8 @@ void WatchStreams::remove(WatchReactor* reactor) {
 
 // ---- WatchReactor --------------------------------------------------------
 
-WatchReactor* WatchReactor::start(JobBackend& jobs, WatchStreams& streams, const v1::WatchJobRequest& request) {
+WatchReactor* WatchReactor::start(JobBackend& jobs, WatchStreams& streams, const Caller& caller,
+                                  const v1::WatchJobRequest& request) {
   auto* reactor = new WatchReactor(streams);
   // Registered before subscribing, so that a shutdown from here on reaches it.
   const bool open = streams.add(reactor);
@@ -62,7 +65,7 @@ WatchReactor* WatchReactor::start(JobBackend& jobs, WatchStreams& streams, const
   // before this handler returns until the stream is set up.
   const grpc::Status status = guarded([&] {
     require_job_id(request.job_id());
-    auto subscription = jobs.subscribe(request.job_id(), request.since_revision(),
+    auto subscription = jobs.subscribe(caller, request.job_id(), request.since_revision(),
                                        [reactor](const v1::JobEvent& event) { reactor->on_event(event); });
     std::lock_guard lock(reactor->mutex_);
     reactor->subscription_ = std::move(subscription);
@@ -126,6 +129,7 @@ void WatchReactor::OnDone() {
 }
 
 void WatchReactor::write_locked(v1::JobEvent event) {
+  make_public(*event.mutable_job());  // the job's error reads as every other error
   in_flight_ = std::move(event);
   writing_ = true;
   StartWrite(&in_flight_);

@@ -51,7 +51,8 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
   // Subscribes and starts the stream; a failure (no such job, an empty id)
   // finishes it with that status. gRPC owns the reactor; it deletes itself
   // in OnDone.
-  static WatchReactor* start(JobBackend& jobs, WatchStreams& streams, const v1::WatchJobRequest& request);
+  static WatchReactor* start(JobBackend& jobs, WatchStreams& streams, const Caller& caller,
+                             const v1::WatchJobRequest& request);
 
   void OnWriteDone(bool ok) override;
   void OnCancel() override;

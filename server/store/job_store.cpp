@@ -62,6 +62,23 @@ ALTER TABLE jobs ADD COLUMN sweep_point BLOB NOT NULL DEFAULT x'';
 -- children() and the parent's derivation: a parent's children in order.
 CREATE INDEX jobs_parent ON jobs (parent_job_id, sweep_index);
 )sql",
+    // 2 -> 3: every job has an owner, and request_id is unique per owner.
+    // - owner: the authenticated user; jobs from before authentication
+    //   belong to 'local', the user of a server without --auth-tokens.
+    // - SQLite cannot drop the column constraint UNIQUE(request_id), and a
+    //   table rebuild would have to switch foreign keys off outside this
+    //   migration's transaction (parent_job_id references jobs itself). So
+    //   the key moves to a new column, owner_request_id, unique with owner
+    //   through an index; request_id is set NULL everywhere and is never
+    //   written again (its UNIQUE allows any number of NULLs).
+    // - jobs_owner_state_seq: the per-user listing, counts and quotas.
+    R"sql(
+ALTER TABLE jobs ADD COLUMN owner TEXT NOT NULL DEFAULT 'local';
+ALTER TABLE jobs ADD COLUMN owner_request_id TEXT;
+UPDATE jobs SET owner_request_id = request_id, request_id = NULL;
+CREATE UNIQUE INDEX jobs_owner_request ON jobs (owner, owner_request_id);
+CREATE INDEX jobs_owner_state_seq ON jobs (owner, state, seq);
+)sql",
 };
 static_assert(std::size(kMigrations) == static_cast<std::size_t>(JobStore::kSchemaVersion),
               "one migration step per schema version");
@@ -69,9 +86,9 @@ static_assert(std::size(kMigrations) == static_cast<std::size_t>(JobStore::kSche
 // The column order read_record() expects; every query that yields jobs
 // selects (or returns) exactly this list.
 constexpr std::string_view kJobColumns =
-    "seq, id, state, revision, request_id, name, scene_json, create_time_ms, start_time_ms, "
+    "seq, id, state, revision, owner_request_id, name, scene_json, create_time_ms, start_time_ms, "
     "end_time_ms, attempts, progress, error, report, result_file, is_sweep, parent_job_id, "
-    "sweep_index, sweep_point";
+    "sweep_index, sweep_point, owner";
 
 constexpr int kBusyTimeoutMs = 5000;
 
@@ -263,6 +280,7 @@ JobRecord read_record(Statement& stmt) {
   r.parent_job_id = stmt.column_text(16);  // NULL reads as ""
   r.sweep_index = stmt.column_int64(17);
   r.sweep_point_blob = stmt.column_blob(18);
+  r.owner = stmt.column_text(19);
   return r;
 }
 
@@ -368,12 +386,13 @@ std::optional<JobRecord> insert_row(sqlite3* db, const NewJob& job, std::string_
     // ON CONFLICT DO NOTHING is the backstop for the uniqueness the caller
     // already checked under the write lock.
     Statement insert(db,
-                     "INSERT INTO jobs (state, revision, request_id, name, scene_json, "
+                     "INSERT INTO jobs (state, revision, owner, owner_request_id, name, scene_json, "
                      "create_time_ms, is_sweep, parent_job_id, sweep_index, sweep_point) "
-                     "VALUES (?, 1, ?, ?, ?, ?, ?, ?, ?, ?) "
-                     "ON CONFLICT (request_id) DO NOTHING RETURNING seq",
+                     "VALUES (?, 1, ?, ?, ?, ?, ?, ?, ?, ?, ?) "
+                     "ON CONFLICT (owner, owner_request_id) DO NOTHING RETURNING seq",
                      "insert job");
     insert.bind(JobState::kQueued)
+        .bind_text(job.owner)
         .bind_text_or_null(request_id)
         .bind_text(job.name)
         .bind_text(job.scene_json)
@@ -403,10 +422,11 @@ std::optional<JobRecord> get_in(sqlite3* db, const std::string& id) {
   return single_record(stmt);
 }
 
-std::optional<JobRecord> find_by_request_id_in(sqlite3* db, const std::string& request_id) {
-  Statement stmt(db, fmt::format("SELECT {} FROM jobs WHERE request_id = ?", kJobColumns),
+std::optional<JobRecord> find_by_request_id_in(sqlite3* db, const std::string& owner,
+                                               const std::string& request_id) {
+  Statement stmt(db, fmt::format("SELECT {} FROM jobs WHERE owner = ? AND owner_request_id = ?", kJobColumns),
                  "read job by request_id");
-  stmt.bind_text(request_id);
+  stmt.bind_text(owner).bind_text(request_id);
   return single_record(stmt);
 }
 
@@ -480,7 +500,7 @@ InsertResult JobStore::insert_queued(const NewJob& job) {
   // INSERT still allocates (and burns) an AUTOINCREMENT number, and every
   // client retry would then leave a gap in the job ids.
   if (!job.request_id.empty()) {
-    if (auto existing = find_by_request_id_in(db_, job.request_id)) {
+    if (auto existing = find_by_request_id_in(db_, job.owner, job.request_id)) {
       txn.commit();
       return InsertResult{std::move(*existing), false};
     }
@@ -490,7 +510,7 @@ InsertResult JobStore::insert_queued(const NewJob& job) {
   if (auto inserted = insert_row(db_, job, job.request_id, RowKind{})) {
     result = InsertResult{std::move(*inserted), true};
   } else {
-    auto existing = find_by_request_id_in(db_, job.request_id);
+    auto existing = find_by_request_id_in(db_, job.owner, job.request_id);
     if (!existing) throw StoreError("job store: insert job: conflict but no job with that request_id");
     result = InsertResult{std::move(*existing), false};
   }
@@ -512,7 +532,7 @@ SweepInsertResult JobStore::insert_sweep(const NewJob& parent, const std::vector
     return out;
   };
   if (!parent.request_id.empty()) {
-    if (auto existing = find_by_request_id_in(db_, parent.request_id)) {
+    if (auto existing = find_by_request_id_in(db_, parent.owner, parent.request_id)) {
       auto out = existing_sweep(std::move(*existing));
       txn.commit();
       return out;
@@ -522,7 +542,7 @@ SweepInsertResult JobStore::insert_sweep(const NewJob& parent, const std::vector
   parent_kind.is_sweep = true;
   auto inserted_parent = insert_row(db_, parent, parent.request_id, parent_kind);
   if (!inserted_parent) {
-    auto existing = find_by_request_id_in(db_, parent.request_id);
+    auto existing = find_by_request_id_in(db_, parent.owner, parent.request_id);
     if (!existing) throw StoreError("job store: insert sweep: conflict but no job with that request_id");
     auto out = existing_sweep(std::move(*existing));
     txn.commit();
@@ -535,7 +555,9 @@ SweepInsertResult JobStore::insert_sweep(const NewJob& parent, const std::vector
     child_kind.parent_job_id = inserted_parent->id;
     child_kind.sweep_index = static_cast<std::int64_t>(k);
     child_kind.sweep_point_blob = children[k].sweep_point_blob;
-    auto child = insert_row(db_, children[k].job, "", child_kind);
+    NewJob child_job = children[k].job;
+    child_job.owner = parent.owner;  // a sweep's children are its owner's jobs
+    auto child = insert_row(db_, child_job, "", child_kind);
     if (!child) throw StoreError("job store: insert sweep: a child was not inserted");
     out.children.push_back(std::move(*child));
   }
@@ -662,13 +684,13 @@ std::optional<JobRecord> JobStore::get(const std::string& id) {
   return get_in(db_, id);
 }
 
-std::optional<JobRecord> JobStore::find_by_request_id(const std::string& request_id) {
+std::optional<JobRecord> JobStore::find_by_request_id(const std::string& request_id, const std::string& owner) {
   if (request_id.empty()) return std::nullopt;  // "no key" matches nothing
   std::lock_guard lock(mutex_);
-  return find_by_request_id_in(db_, request_id);
+  return find_by_request_id_in(db_, owner, request_id);
 }
 
-std::optional<JobRecord> JobStore::claim_next(std::int64_t now_ms) {
+std::optional<JobRecord> JobStore::claim_next(std::int64_t now_ms, int max_running_per_owner) {
   std::lock_guard lock(mutex_);
   // BEGIN IMMEDIATE takes the write lock before the UPDATE evaluates its
   // subquery, so two connections (or processes) can never pick the same
@@ -679,15 +701,26 @@ std::optional<JobRecord> JobStore::claim_next(std::int64_t now_ms) {
   ImmediateTransaction txn(db_, "claim next job");
   std::optional<JobRecord> claimed;
   {
+    // With a per-owner limit, the oldest queued job of an owner who has
+    // fewer than that many RUNNING or CANCELLING (a worker still holds
+    // those) is taken: one user's long queue does not hold others back.
+    const std::string owner_limit =
+        max_running_per_owner > 0
+            ? " AND (SELECT count(*) FROM jobs AS r WHERE r.owner = q.owner AND r.is_sweep = 0 "
+              "AND r.state IN (?, ?)) < ?"
+            : "";
     Statement stmt(db_,
                    fmt::format("UPDATE jobs SET state = ?, attempts = attempts + 1, "
                                "start_time_ms = ?, revision = revision + 1 "
-                               "WHERE seq = (SELECT seq FROM jobs WHERE state = ? AND is_sweep = 0 "
+                               "WHERE seq = (SELECT seq FROM jobs AS q WHERE state = ? AND is_sweep = 0{} "
                                "ORDER BY seq LIMIT 1) "
                                "RETURNING {}",
-                               kJobColumns),
+                               owner_limit, kJobColumns),
                    "claim next job");
     stmt.bind(JobState::kRunning).bind(now_ms).bind(JobState::kQueued);
+    if (max_running_per_owner > 0) {
+      stmt.bind(JobState::kRunning).bind(JobState::kCancelling).bind(static_cast<std::int64_t>(max_running_per_owner));
+    }
     claimed = single_record(stmt);
   }
   if (claimed && !claimed->parent_job_id.empty()) refresh_parent_locked(claimed->parent_job_id);
@@ -749,29 +782,35 @@ bool JobStore::update_progress(const std::string& id, std::int64_t revision,
 }
 
 std::vector<JobRecord> JobStore::list(const std::vector<JobState>& states, std::int64_t before_seq,
-                                      int limit) {
+                                      int limit, const std::optional<std::string>& owner) {
   std::vector<JobRecord> out;
   if (limit <= 0) return out;
   std::lock_guard lock(mutex_);
   // Conditions are left out rather than neutralised ("? = 0 OR seq < ?"),
   // so SQLite can seek on seq / (state, seq) for deep pages.
   std::string where = "WHERE 1";
+  if (owner) where += " AND owner = ?";
   if (before_seq > 0) where += " AND seq < ?";
   if (!states.empty()) where += fmt::format(" AND state IN ({})", placeholders(states.size()));
   Statement stmt(db_,
                  fmt::format("SELECT {} FROM jobs {} ORDER BY seq DESC LIMIT ?", kJobColumns, where),
                  "list jobs");
+  if (owner) stmt.bind_text(*owner);
   if (before_seq > 0) stmt.bind(before_seq);
   stmt.bind_states(states).bind(static_cast<std::int64_t>(limit));
   while (stmt.step()) out.push_back(read_record(stmt));
   return out;
 }
 
-std::int64_t JobStore::count(const std::vector<JobState>& states) {
+std::int64_t JobStore::count(const std::vector<JobState>& states, const std::optional<std::string>& owner,
+                             bool runnable_only) {
   std::lock_guard lock(mutex_);
-  std::string sql = "SELECT count(*) FROM jobs";
-  if (!states.empty()) sql += fmt::format(" WHERE state IN ({})", placeholders(states.size()));
+  std::string sql = "SELECT count(*) FROM jobs WHERE 1";
+  if (owner) sql += " AND owner = ?";
+  if (runnable_only) sql += " AND is_sweep = 0";
+  if (!states.empty()) sql += fmt::format(" AND state IN ({})", placeholders(states.size()));
   Statement stmt(db_, sql, "count jobs");
+  if (owner) stmt.bind_text(*owner);
   stmt.bind_states(states);
   if (!stmt.step()) throw StoreError("job store: count jobs: no result");
   const std::int64_t n = stmt.column_int64(0);

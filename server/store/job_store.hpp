@@ -38,6 +38,10 @@ enum class JobState : int {
 };
 bool is_terminal(JobState state);
 
+// The owner of every job of a server without authentication, and of every
+// job stored before schema 3.
+inline constexpr const char* kLocalOwner = "local";
+
 class StoreError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -64,13 +68,16 @@ struct JobRecord {
   std::string parent_job_id;    // a sweep child: its parent; "" = none
   std::int64_t sweep_index = 0; // a sweep child: its place in the sweep, 0-based
   std::string sweep_point_blob; // a sweep child: its swept values (opaque)
+  // Schema 3: the user the job belongs to; request_id is unique per owner.
+  std::string owner = kLocalOwner;
 };
 
 struct NewJob {
   std::string name;
-  std::string request_id;       // empty = no idempotency key
+  std::string request_id;       // empty = no idempotency key; unique per owner
   std::string scene_json;
   std::int64_t now_ms = 0;
+  std::string owner = kLocalOwner;  // a sweep's children always get the parent's
 };
 
 struct InsertResult {
@@ -114,7 +121,7 @@ struct RecoveryReport {
 
 class JobStore {
  public:
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
 
   // Opens or creates the database; sets WAL, busy_timeout, foreign keys;
   // migrates an older schema; refuses (StoreError) a newer one.
@@ -131,7 +138,9 @@ class JobStore {
   // with inserted = false (the caller compares scenes).
   InsertResult insert_queued(const NewJob& job);
   std::optional<JobRecord> get(const std::string& id);
-  std::optional<JobRecord> find_by_request_id(const std::string& request_id);
+  // The owner's job with this request_id (request ids are per owner).
+  std::optional<JobRecord> find_by_request_id(const std::string& request_id,
+                                              const std::string& owner = kLocalOwner);
 
   // Inserts a sweep in one transaction: the parent (QUEUED, is_sweep, no
   // result file) and its children (QUEUED, parent_job_id, sweep_index 0..n-1
@@ -152,8 +161,10 @@ class JobStore {
 
   // Atomically takes the oldest QUEUED job that is not a sweep parent:
   // RUNNING, attempts + 1, start_time_ms = now, revision + 1 (and its
-  // parent's state follows). nullopt when none is queued.
-  std::optional<JobRecord> claim_next(std::int64_t now_ms);
+  // parent's state follows). nullopt when none is queued. With
+  // max_running_per_owner > 0, skips the jobs of owners who have that many
+  // RUNNING or CANCELLING already (they wait, in order, for their turn).
+  std::optional<JobRecord> claim_next(std::int64_t now_ms, int max_running_per_owner = 0);
 
   // Compare-and-set of the state: applies only if the current state is one
   // of `from`; revision + 1. Returns the updated record, or nullopt (job
@@ -167,10 +178,13 @@ class JobStore {
                        const std::string& progress_blob);
 
   // Newest first; only seq < before_seq (0 = from the newest); states empty
-  // = all. At most limit rows.
+  // = all; owner nullopt = everyone's. At most limit rows.
   std::vector<JobRecord> list(const std::vector<JobState>& states, std::int64_t before_seq,
-                              int limit);
-  std::int64_t count(const std::vector<JobState>& states);
+                              int limit, const std::optional<std::string>& owner = std::nullopt);
+  // runnable_only leaves sweep parents out (they occupy no queue place or
+  // worker of their own): what per-user quotas count.
+  std::int64_t count(const std::vector<JobState>& states, const std::optional<std::string>& owner = std::nullopt,
+                     bool runnable_only = false);
 
   // At server start: jobs left RUNNING by a crash go back to QUEUED if their
   // attempts < max_attempts, else FAILED with failed_error_blob; jobs left

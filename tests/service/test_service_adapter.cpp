@@ -105,7 +105,7 @@ class FakeBackend final : public service::JobBackend {
     return last_since_;
   }
 
-  v1::SubmitJobResponse submit(const v1::SubmitJobRequest& request) override {
+  v1::SubmitJobResponse submit(const service::Caller&, const v1::SubmitJobRequest& request) override {
     enter();
     v1::SubmitJobResponse response;
     response.mutable_job()->set_id("job-000001");
@@ -113,25 +113,26 @@ class FakeBackend final : public service::JobBackend {
     response.mutable_job()->set_state(v1::QUEUED);
     return response;
   }
-  v1::Job get(const std::string& job_id) override {
+  v1::Job get(const service::Caller&, const std::string& job_id) override {
     enter();
     std::lock_guard lock(mutex_);
     return find_locked(job_id).job();
   }
-  v1::ListJobsResponse list(const v1::ListJobsRequest&) override {
+  v1::ListJobsResponse list(const service::Caller&, const v1::ListJobsRequest&) override {
     enter();
     std::lock_guard lock(mutex_);
     v1::ListJobsResponse response;
     for (const auto& [id, event] : current_) *response.add_jobs() = event.job();
     return response;
   }
-  v1::Job cancel(const std::string& job_id) override {
+  v1::Job cancel(const service::Caller&, const std::string& job_id) override {
     enter();
     std::lock_guard lock(mutex_);
     ++cancels_;
     return find_locked(job_id).job();
   }
-  std::unique_ptr<service::Subscription> subscribe(const std::string& job_id, std::int64_t since_revision,
+  std::unique_ptr<service::Subscription> subscribe(const service::Caller&, const std::string& job_id,
+                                                   std::int64_t since_revision,
                                                    service::JobEventCallback callback) override {
     enter();
     v1::JobEvent first;
@@ -157,7 +158,7 @@ class FakeBackend final : public service::JobBackend {
     changed_.notify_all();
     return std::make_unique<Handle>(*this, id);
   }
-  std::filesystem::path result_path(const std::string&) override {
+  std::filesystem::path result_path(const service::Caller&, const std::string&) override {
     enter();
     std::lock_guard lock(mutex_);
     return result_file_;

@@ -28,6 +28,8 @@ namespace {
 
 using google::protobuf::util::MessageDifferencer;
 using namespace std::chrono_literals;
+// The caller of a server without --auth-tokens.
+const service::Caller kLocal{store::kLocalOwner, /*admin=*/true};
 
 v1::Scene example(const std::string& name) { return io::parse_scene_json(io::find_example_scene(name)->json); }
 
@@ -184,10 +186,10 @@ service::ManagerOptions options_in(const std::filesystem::path& dir) {
 
 v1::Job wait_until_ended(service::JobManager& manager, const std::string& id) {
   const auto deadline = std::chrono::steady_clock::now() + 60s;
-  v1::Job job = manager.get(id);
+  v1::Job job = manager.get(kLocal, id);
   while (!store::is_terminal(static_cast<store::JobState>(job.state())) && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(20ms);
-    job = manager.get(id);
+    job = manager.get(kLocal, id);
   }
   return job;
 }
@@ -196,7 +198,7 @@ v1::SubmitJobResponse submit(service::JobManager& manager, const v1::Scene& scen
   v1::SubmitJobRequest request;
   *request.mutable_scene() = scene;
   *request.mutable_sweep() = sweep;
-  return manager.submit(request);
+  return manager.submit(kLocal, request);
 }
 
 TEST(JobManagerScenes, AJobIsPreparedOnceAtSubmitAndNeverParsedAfter) {
@@ -216,13 +218,13 @@ TEST(JobManagerScenes, AJobIsPreparedOnceAtSubmitAndNeverParsedAfter) {
   const v1::Job done = wait_until_ended(manager, id);
   ASSERT_EQ(done.state(), v1::SUCCEEDED) << done.error().message();
   for (int i = 0; i < 3; ++i) {
-    const v1::Job job = manager.get(id);
+    const v1::Job job = manager.get(kLocal, id);
     EXPECT_TRUE(MessageDifferencer::Equals(job.scene(), response.validated_scene()))
         << differences(job.scene(), response.validated_scene());
   }
-  manager.list({});
+  manager.list(kLocal, {});
   v1::JobEvent event;
-  manager.subscribe(id, 0, [&](const v1::JobEvent& e) { event = e; });  // WatchJob's first event
+  manager.subscribe(kLocal, id, 0, [&](const v1::JobEvent& e) { event = e; });  // WatchJob's first event
   EXPECT_EQ(event.job().id(), id);
 
   // The worker ran the admitted scene as it was, and nothing parsed the
@@ -261,12 +263,12 @@ TEST(JobManagerScenes, ASweepIsPreparedOnceAtSubmitAndItsParentReadWithoutAParse
   ASSERT_EQ(done.state(), v1::SUCCEEDED) << done.error().message();
   EXPECT_EQ(done.sweep().parameters_size(), 1);
   EXPECT_EQ(done.sweep_summary().rows_size(), 2);
-  const v1::ListJobsResponse listed = manager.list({});
+  const v1::ListJobsResponse listed = manager.list(kLocal, {});
   for (const auto& row : listed.jobs()) {
     if (row.id() == parent) EXPECT_EQ(row.sweep().parameters_size(), 1);  // from the parent's stored scene
   }
   for (const auto& child : done.child_job_ids()) {
-    const v1::Job job = manager.get(child);
+    const v1::Job job = manager.get(kLocal, child);
     EXPECT_EQ(job.state(), v1::SUCCEEDED);
     ASSERT_EQ(job.sweep_point_size(), 1);
     EXPECT_EQ(job.scene().drive().harmonic().amplitude_pa(), job.sweep_point(0).value());
