@@ -42,7 +42,7 @@ void replace_paths(std::string& text, std::string_view what, std::string_view wi
 }  // namespace
 
 void set_private_data_dir(const std::filesystem::path& data_dir) {
-  std::vector<std::string> prefixes;
+  std::vector<std::string> prefixes;  // empty data_dir: nothing to hide
   const auto add = [&](std::filesystem::path p) {
     std::string s = p.lexically_normal().string();
     while (s.size() > 1 && s.back() == '/') s.pop_back();
@@ -52,9 +52,11 @@ void set_private_data_dir(const std::filesystem::path& data_dir) {
   // Absolute spellings only: a relative one ("data") would match inside
   // ordinary words. The server makes its data dir absolute at startup, so
   // the paths it builds are absolute too.
-  std::error_code ec;
-  add(std::filesystem::absolute(data_dir, ec));
-  if (const auto canonical = std::filesystem::weakly_canonical(data_dir, ec); !ec) add(canonical);
+  if (!data_dir.empty()) {
+    std::error_code ec;
+    add(std::filesystem::absolute(data_dir, ec));
+    if (const auto canonical = std::filesystem::weakly_canonical(data_dir, ec); !ec) add(canonical);
+  }
   std::sort(prefixes.begin(), prefixes.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
   prefixes.erase(std::unique(prefixes.begin(), prefixes.end()), prefixes.end());
   auto& paths = private_paths();

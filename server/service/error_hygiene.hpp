@@ -19,7 +19,7 @@ inline constexpr std::size_t kMaxErrorMessageBytes = 2048;
 
 // The data directory to hide, in every spelling the server may have used
 // (as given, absolute, canonical). Call once at startup, before serving;
-// without it, messages are only capped.
+// without it (or with an empty path), messages are only capped.
 void set_private_data_dir(const std::filesystem::path& data_dir);
 
 std::string public_message(std::string_view message);

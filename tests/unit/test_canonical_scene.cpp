@@ -292,7 +292,7 @@ TEST(JobManagerScenes, AReopenedStoreKeepsItsJobsReadableParsingEachSceneOnce) {
   service::JobManager reopened(options_in(dir.path));
   const auto before = io::codec_counts();
   for (int i = 0; i < 3; ++i) {
-    const v1::Job job = reopened.get(response.job().id());
+    const v1::Job job = reopened.get(kLocal, response.job().id());
     EXPECT_EQ(job.state(), v1::SUCCEEDED);
     EXPECT_TRUE(MessageDifferencer::Equals(job.scene(), response.validated_scene()))
         << differences(job.scene(), response.validated_scene());

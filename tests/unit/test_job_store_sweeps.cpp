@@ -121,8 +121,8 @@ TEST_F(JobStoreSweepTest, MigratesASchemaOneDatabaseKeepingEveryJob) {
            "('job-000002', 1, 1, NULL, 'old queued', '{}', 12, 0, 'job-000002.h5')");
   {
     JobStore store(db_path_);
-    EXPECT_EQ(store.schema_version(), 2);
-    EXPECT_EQ(JobStore::kSchemaVersion, 2);
+    // Through every later step too (schema 3: owners; test_job_store_owners.cpp).
+    EXPECT_EQ(store.schema_version(), JobStore::kSchemaVersion);
     const std::set<std::string> cols = columns(db_path_);
     for (const char* c : {"is_sweep", "parent_job_id", "sweep_index", "sweep_point"}) EXPECT_TRUE(cols.count(c)) << c;
 
@@ -150,7 +150,7 @@ TEST_F(JobStoreSweepTest, MigratesASchemaOneDatabaseKeepingEveryJob) {
   // Reopening does not run the 1 -> 2 step again (ALTER TABLE ADD COLUMN
   // would fail on the existing column).
   JobStore reopened(db_path_);
-  EXPECT_EQ(reopened.schema_version(), 2);
+  EXPECT_EQ(reopened.schema_version(), JobStore::kSchemaVersion);
   EXPECT_EQ(reopened.children("job-000003").size(), 3u);
 }
 
