@@ -12,6 +12,7 @@ PACKAGES=(
   libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libcli11-dev libfmt-dev
+  libssl-dev openssl
   gnuplot-nox
   python3 python3-grpcio python3-protobuf python3-h5py python3-numpy
 )

@@ -10,12 +10,15 @@ server_bin=$1 cli_bin=$2 stubs=$3 script=$4
 python=${SONODEM_PYTHON:-/usr/bin/python3}
 work=$(mktemp -d)
 trap 'kill "$server_pid" 2>/dev/null || true; wait 2>/dev/null || true; rm -rf "$work"' EXIT
-"$server_bin" --listen 127.0.0.1:0 --data-dir "$work/data" --port-file "$work/port" > "$work/server.log" 2>&1 &
+# With a token, as a shared server would have: the example sends it.
+printf 'sha256:%s py-user\n' "$(printf %s py-example-token | sha256sum | cut -c1-64)" > "$work/tokens"
+"$server_bin" --listen 127.0.0.1:0 --data-dir "$work/data" --port-file "$work/port" \
+  --auth-tokens "$work/tokens" > "$work/server.log" 2>&1 &
 server_pid=$!
 for _ in $(seq 200); do [ -s "$work/port" ] && break; sleep 0.05; done
 [ -s "$work/port" ] || { echo "server did not start"; cat "$work/server.log"; exit 1; }
 "$cli_bin" scene example single-bubble > "$work/scene.json"
-out=$("$python" "$script" --server "127.0.0.1:$(cat "$work/port")" --stubs "$stubs" --scene "$work/scene.json")
+out=$(SONODEM_TOKEN=py-example-token "$python" "$script" --server "127.0.0.1:$(cat "$work/port")" --stubs "$stubs" --scene "$work/scene.json")
 echo "$out"
 r_max=$(echo "$out" | awk '/^R_max_m/ {print $2}')
 # R0 = 10 um grows under 0.15 MPa rarefaction but stays below 20 um far

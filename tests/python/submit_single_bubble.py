@@ -8,10 +8,14 @@ stubs generated at build time into build/python:
     python3 tests/python/submit_single_bubble.py --server 127.0.0.1:50051 \
         --stubs build/python --scene single-bubble.json
 
+Against a server with --auth-tokens, give --token (or SONODEM_TOKEN); with
+TLS, --tls-ca (the CA of the server's certificate).
+
 Prints one line `R_max_m <value>` (the largest stored radius) and exits 0
 when the job succeeded.
 """
 import argparse
+import os
 import sys
 
 
@@ -20,7 +24,13 @@ def main() -> int:
     parser.add_argument("--server", default="127.0.0.1:50051")
     parser.add_argument("--stubs", required=True, help="directory holding sonodem/v1/*_pb2*.py")
     parser.add_argument("--scene", required=True, help="scene file (JSON)")
+    parser.add_argument("--token", default=os.environ.get("SONODEM_TOKEN", ""),
+                        help="bearer token (env SONODEM_TOKEN)")
+    parser.add_argument("--tls-ca", default="", help="PEM file of the CA of the server's certificate")
     args = parser.parse_args()
+    # Per call, not as channel credentials: gRPC sends call credentials only
+    # over TLS, and a loopback server may check tokens without it.
+    auth = [("authorization", f"Bearer {args.token}")] if args.token else None
 
     sys.path.insert(0, args.stubs)
     import grpc
@@ -32,13 +42,18 @@ def main() -> int:
     with open(args.scene) as f:
         scene = json_format.Parse(f.read(), scene_pb2.Scene())
 
-    with grpc.insecure_channel(args.server) as channel:
+    if args.tls_ca:
+        with open(args.tls_ca, "rb") as f:
+            channel = grpc.secure_channel(args.server, grpc.ssl_channel_credentials(root_certificates=f.read()))
+    else:
+        channel = grpc.insecure_channel(args.server)
+    with channel:
         stub = api_grpc.SimulationServiceStub(channel)
-        job = stub.SubmitJob(api.SubmitJobRequest(scene=scene), timeout=30).job
+        job = stub.SubmitJob(api.SubmitJobRequest(scene=scene), timeout=30, metadata=auth).job
         print(f"submitted {job.id}", file=sys.stderr)
 
         final = None
-        for event in stub.WatchJob(api.WatchJobRequest(job_id=job.id), timeout=600):
+        for event in stub.WatchJob(api.WatchJobRequest(job_id=job.id), timeout=600, metadata=auth):
             final = event.job
             print(f"  {api.JobState.Name(final.state):<10} {100 * final.progress.fraction:5.1f}%",
                   file=sys.stderr)
@@ -47,11 +62,12 @@ def main() -> int:
             print(f"job {job.id} ended {state}: {final.error.message if final else ''}", file=sys.stderr)
             return 1
 
-        radius = stub.ReadSeries(api.ReadSeriesRequest(job_id=job.id, name="bubble/radius"), timeout=60)
+        radius = stub.ReadSeries(api.ReadSeriesRequest(job_id=job.id, name="bubble/radius"), timeout=60,
+                                 metadata=auth)
         r_max = max(radius.value)
         print(f"R_max_m {r_max:.9e}")
         # The stored samples agree with the solver's own extreme.
-        summary = stub.GetJob(api.GetJobRequest(job_id=job.id), timeout=30).summary
+        summary = stub.GetJob(api.GetJobRequest(job_id=job.id), timeout=30, metadata=auth).summary
         print(f"summary bubble.radius_max_m {summary['bubble.radius_max_m']:.9e}", file=sys.stderr)
     return 0
 
