@@ -55,7 +55,7 @@ grpc::ServerUnaryReactor* SimulationService::SubmitJob(grpc::CallbackServerConte
                                                        v1::SubmitJobResponse* response) {
   return unary(context, [&](const Caller& caller) {
     *response = jobs_.submit(caller, *request);
-    make_public(*response->mutable_job());
+    if (response->has_job()) make_public(*response->mutable_job());  // validate_only has none
   });
 }
 
