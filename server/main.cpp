@@ -16,6 +16,10 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 
+#include <grpcpp/impl/server_builder_option.h>
+#include <grpcpp/impl/server_builder_plugin.h>
+
+#include <algorithm>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -54,6 +58,22 @@ struct ServerOptions {
   double keepalive_time_s = 60;
   double keepalive_timeout_s = 20;
   double max_connection_idle_s = 600;
+};
+
+// Linking gRPC's reflection library registers its plugin for every server
+// builder (a static initializer), so switching reflection off means taking
+// the plugin out of the builder again: this option does that.
+class WithoutReflection final : public grpc::ServerBuilderOption {
+ public:
+  void UpdateArguments(grpc::ChannelArguments*) override {}
+  void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins) override {
+    plugins->erase(std::remove_if(plugins->begin(), plugins->end(),
+                                  [](const auto& p) {
+                                    return dynamic_cast<grpc::reflection::ProtoServerReflectionPlugin*>(p.get()) !=
+                                           nullptr;
+                                  }),
+                   plugins->end());
+  }
 };
 
 // Whether the listen address reaches only this machine.
@@ -225,11 +245,11 @@ int main(int argc, char** argv) {
 
     grpc::EnableDefaultHealthCheckService(true);
     // Reflection lists the API to anyone: off when access is controlled,
-    // unless asked for. The plugin registers itself for every builder made
-    // after this call, so it is called only when wanted.
+    // unless asked for.
     const bool reflection = !tokens || opt.reflection;
-    if (reflection) grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+    grpc::reflection::InitProtoReflectionServerBuilderPlugin();
     grpc::ServerBuilder builder;
+    if (!reflection) builder.SetOption(std::make_unique<WithoutReflection>());
     int port = 0;
     builder.AddListeningPort(opt.listen, server_credentials(opt), &port);
     builder.RegisterService(&service);

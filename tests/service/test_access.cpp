@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <set>
 #include <thread>
+
+#include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 
 #include "service/server_process.hpp"
 #include "support/temp_dir.hpp"
@@ -281,6 +284,35 @@ TEST(Access, ErrorMessagesShowNoServerPathAndAreCapped) {
   EXPECT_EQ(long_id.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_LE(long_id.error_message().size(), 2048u);
   EXPECT_NE(long_id.error_message().find("... (truncated)"), std::string::npos);
+}
+
+// The services reflection lists, or the status that refused the listing.
+grpc::Status reflected_services(const ServerProcess& server, std::set<std::string>* names) {
+  auto stub = grpc::reflection::v1alpha::ServerReflection::NewStub(server.channel());
+  auto ctx = context_with_deadline(10s);
+  auto stream = stub->ServerReflectionInfo(ctx.get());
+  grpc::reflection::v1alpha::ServerReflectionRequest request;
+  request.set_list_services("");
+  stream->Write(request);
+  stream->WritesDone();
+  grpc::reflection::v1alpha::ServerReflectionResponse response;
+  while (stream->Read(&response)) {
+    for (const auto& s : response.list_services_response().service()) names->insert(s.name());
+  }
+  return stream->Finish();
+}
+
+TEST(Access, ReflectionIsOffWithTokensUnlessAskedFor) {
+  TokensFile tokens;
+  std::set<std::string> names;
+  {
+    ServerProcess server({"--auth-tokens", tokens.path});
+    EXPECT_EQ(reflected_services(server, &names).error_code(), grpc::StatusCode::UNIMPLEMENTED);
+    EXPECT_TRUE(names.empty());
+  }
+  ServerProcess server({"--auth-tokens", tokens.path, "--reflection"});
+  EXPECT_TRUE(reflected_services(server, &names).ok());
+  EXPECT_TRUE(names.count("sonodem.v1.SimulationService"));
 }
 
 }  // namespace
