@@ -117,6 +117,14 @@ TEST(Tls, ExposedServerRefusesToStartWithoutTokensOrTls) {
   EXPECT_EQ(run_command(server + " --listen 0.0.0.0:0 --data-dir " + dir / "data" + " 2>&1", &out), 1);
   EXPECT_NE(out.find("--auth-tokens"), std::string::npos) << out;
   EXPECT_NE(out.find("--insecure-no-auth"), std::string::npos) << out;
+  // Tokens without TLS would cross the network in clear: refused too.
+  std::ofstream(dir / "tokens") << "sha256:" << std::string(64, 'a') << " alice\n";
+  EXPECT_EQ(run_command(server + " --listen 0.0.0.0:0 --data-dir " + dir / "data" + " --auth-tokens " + dir / "tokens" +
+                            " 2>&1",
+                        &out),
+            1);
+  EXPECT_NE(out.find("--tls-cert"), std::string::npos) << out;
+  EXPECT_NE(out.find("--insecure-no-tls"), std::string::npos) << out;
 }
 
 }  // namespace
