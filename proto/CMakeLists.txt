@@ -51,6 +51,16 @@ add_custom_command(
   DEPENDS ${HEALTH_PROTO}
   COMMENT "protoc health.proto")
 
+# The server's private protocol with its job processes: messages only.
+set(RUNNER_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/sonodem/internal/job_runner.proto)
+set(runner_out ${GEN_DIR}/sonodem/internal/job_runner)
+list(APPEND GEN_SOURCES ${runner_out}.pb.cc)
+add_custom_command(
+  OUTPUT ${runner_out}.pb.cc ${runner_out}.pb.h
+  COMMAND protobuf::protoc --proto_path=${CMAKE_CURRENT_SOURCE_DIR} --cpp_out=${GEN_DIR} ${RUNNER_PROTO}
+  DEPENDS ${RUNNER_PROTO} ${SONODEM_PROTOS}
+  COMMENT "protoc job_runner.proto")
+
 add_library(sonodem_proto STATIC ${GEN_SOURCES})
 target_include_directories(sonodem_proto PUBLIC ${GEN_DIR})
 target_link_libraries(sonodem_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)

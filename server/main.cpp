@@ -11,10 +11,15 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 
+#include <unistd.h>
+
 #include <csignal>
+#include <filesystem>
+#include <string_view>
 #include <fstream>
 #include <thread>
 
+#include "io/job_process.hpp"
 #include "service/job_manager.hpp"
 #include "service/simulation_service.hpp"
 
@@ -29,12 +34,28 @@ struct ServerOptions {
   int max_attempts = 3;
   double drain_timeout_s = 30.0;
   double acoustic_cache_gib = 4.0;
+  double max_job_memory_gib = 0;  // 0: the default below
+  double max_job_hours = 72.0;
   std::string port_file;
 };
+
+// A job may use its share of the machine's memory, less a part kept for the
+// server and the system: 80% of physical memory over the workers.
+double default_job_memory_gib(int workers) {
+  const long pages = ::sysconf(_SC_PHYS_PAGES);
+  const long page = ::sysconf(_SC_PAGESIZE);
+  if (pages <= 0 || page <= 0) return 4.0;
+  const double gib = static_cast<double>(pages) * static_cast<double>(page) / 1073741824.0;
+  return 0.8 * gib / std::max(1, workers);
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A job's own process (service/child_process_executor.cpp starts this
+  // executable again so): not an option users give.
+  if (argc == 2 && std::string_view(argv[1]) == "__run-job") return sonodem::io::run_job_process();
+
   ServerOptions opt;
   CLI::App app{"sonodem-server: runs SonoDEM simulation jobs submitted over gRPC"};
   app.add_option("--listen", opt.listen, "address:port to listen on (port 0 picks a free one)")
@@ -63,6 +84,15 @@ int main(int argc, char** argv) {
                  "disk budget of the reused acoustic-stage records in DATA_DIR/acoustic-cache (0: no reuse)")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
+  app.add_option("--max-job-memory-gib", opt.max_job_memory_gib,
+                 "memory (address space) one job's process may use; past it the job FAILS, nothing else "
+                 "does (0: 80% of physical memory over --workers)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  app.add_option("--max-job-hours", opt.max_job_hours,
+                 "wall time one job may run; past it the job is stopped and FAILS (0: no limit)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
   app.add_option("--port-file", opt.port_file, "write the bound port here once listening");
   try {
     app.parse(argc, argv);
@@ -77,6 +107,9 @@ int main(int argc, char** argv) {
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // A job's process that died leaves a closed pipe: writing to it must be an
+  // error (EPIPE) for that job, not a signal that ends the server.
+  std::signal(SIGPIPE, SIG_IGN);
 
   try {
     sonodem::service::ManagerOptions mo;
@@ -85,6 +118,12 @@ int main(int argc, char** argv) {
     mo.max_queued = opt.max_queue;
     mo.max_attempts = opt.max_attempts;
     mo.acoustic_cache_bytes = static_cast<std::uintmax_t>(opt.acoustic_cache_gib * 1073741824.0);
+    // Each job runs in its own process: this executable, started again.
+    mo.job_executable = std::filesystem::read_symlink("/proc/self/exe");
+    const double job_memory_gib =
+        opt.max_job_memory_gib > 0 ? opt.max_job_memory_gib : default_job_memory_gib(opt.workers);
+    mo.job_memory_limit_bytes = static_cast<std::uint64_t>(job_memory_gib * 1073741824.0);
+    mo.job_wall_limit_s = opt.max_job_hours * 3600.0;
     mo.threads_per_job = opt.threads_per_job > 0
                              ? opt.threads_per_job
                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / opt.workers);

@@ -5,11 +5,16 @@
 #include <google/protobuf/io/coded_stream.h>
 #include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 #include <hdf5_hl.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cstdio>
 
 #include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
 #include <atomic>
 #include <stdexcept>
 #include <thread>
@@ -278,9 +283,34 @@ fs::path AcousticCacheDirectory::path_of(const std::string& key) const {
   return directory_ / (acoustic_stage_key_hash(key) + ".h5");
 }
 
-std::optional<AcousticStageRecord> AcousticCacheDirectory::load(const std::string& key) {
-  std::unique_lock lock(mutex_);
-  released_.wait(lock, [&] { return computing_.count(key) == 0; });
+std::optional<AcousticStageRecord> AcousticCacheDirectory::load(const std::string& key,
+                                                                const StopRequested& stop_requested) {
+  // The reservation is an exclusive flock on <hash>.lock, held from a miss
+  // until store() or release(). flock locks belong to an open file
+  // description, so they exclude other threads of this process (each opens
+  // its own) as well as other processes: jobs run in child processes of the
+  // server, and two of them with the same acoustic inputs still compute the
+  // stage once. The lock dies with its holder, so a crashed job never
+  // leaves a key reserved. Waiting polls (non-blocking attempts 20 ms
+  // apart) so a stop request is seen within that time.
+  const fs::path lock_path = directory_ / (acoustic_stage_key_hash(key) + ".lock");
+  int fd = -1;
+  while (true) {
+    if (stop_requested && stop_requested()) throw RunStopped();
+    fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) {
+      throw std::runtime_error(fmt::format("acoustic cache: cannot open the lock file {}: {}",
+                                           lock_path.filename().string(), std::strerror(errno)));
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) break;
+    const int error = errno;
+    ::close(fd);
+    if (error != EWOULDBLOCK && error != EINTR) {
+      throw std::runtime_error(fmt::format("acoustic cache: cannot lock {}: {}", lock_path.filename().string(),
+                                           std::strerror(error)));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
   const fs::path path = path_of(key);
   std::error_code ec;
   if (fs::exists(path, ec)) {
@@ -288,13 +318,16 @@ std::optional<AcousticStageRecord> AcousticCacheDirectory::load(const std::strin
       hdf5::QuietHdf5Errors quiet;
       if (auto record = read_record(path, key)) {
         fs::last_write_time(path, fs::file_time_type::clock::now(), ec);  // recently used
+        ::flock(fd, LOCK_UN);
+        ::close(fd);
         return record;
       }
     } catch (const std::exception&) {
       fs::remove(path, ec);  // unreadable (a disk fault, a foreign file): recompute
     }
   }
-  computing_.insert(key);
+  std::lock_guard lock(mutex_);
+  computing_[key] = fd;
   return std::nullopt;
 }
 
@@ -323,11 +356,16 @@ void AcousticCacheDirectory::store(const std::string& key, const AcousticStageRe
 }
 
 void AcousticCacheDirectory::release(const std::string& key) {
-  {
-    std::lock_guard lock(mutex_);
-    computing_.erase(key);
-  }
-  released_.notify_all();
+  std::lock_guard lock(mutex_);
+  const auto it = computing_.find(key);
+  if (it == computing_.end()) return;
+  ::flock(it->second, LOCK_UN);
+  ::close(it->second);
+  computing_.erase(it);
+}
+
+AcousticCacheDirectory::~AcousticCacheDirectory() {
+  for (const auto& [key, fd] : computing_) ::close(fd);  // closing drops the lock
 }
 
 void AcousticCacheDirectory::trim_to_budget() {

@@ -18,11 +18,10 @@
 // under a byte budget, least recently used first.
 #pragma once
 
-#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
-#include <set>
+#include <map>
 #include <string>
 
 #include "acoustic_stage/acoustic_stage_record.hpp"
@@ -43,8 +42,14 @@ class AcousticCacheDirectory final : public AcousticStageCache {
  public:
   explicit AcousticCacheDirectory(std::filesystem::path directory,
                                   std::uintmax_t byte_budget = std::uintmax_t{4} << 30);
+  ~AcousticCacheDirectory() override;
+  AcousticCacheDirectory(const AcousticCacheDirectory&) = delete;
+  AcousticCacheDirectory& operator=(const AcousticCacheDirectory&) = delete;
 
-  std::optional<AcousticStageRecord> load(const std::string& key) override;
+  // Reservations are flock()s on a lock file beside each record, so they
+  // hold across processes (every job runs in its own) as well as threads.
+  std::optional<AcousticStageRecord> load(const std::string& key,
+                                          const StopRequested& stop_requested = {}) override;
   // Never throws for I/O: a record that cannot be written is reported on
   // stderr and the key released (the next job recomputes).
   void store(const std::string& key, const AcousticStageRecord& record) override;
@@ -59,8 +64,7 @@ class AcousticCacheDirectory final : public AcousticStageCache {
   std::filesystem::path directory_;
   std::uintmax_t byte_budget_;
   std::mutex mutex_;
-  std::condition_variable released_;
-  std::set<std::string> computing_;  // keys reserved by a load() miss
+  std::map<std::string, int> computing_;  // keys reserved by a load() miss: their locked fd
 };
 
 }  // namespace sonodem::io

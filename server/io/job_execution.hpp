@@ -31,11 +31,15 @@ struct JobOutcome {
   RunReport report;
   std::string error;            // kSolverFailed and kError
   double error_sim_time_s = 0;  // kSolverFailed: the simulated time where the solver stopped
+  // kError because the job went past one of its limits (memory, wall time,
+  // CPU time), not because something is broken: RESOURCE_EXHAUSTED.
+  bool over_limit = false;
 
-  static JobOutcome failed(std::string error) {
+  static JobOutcome failed(std::string error, bool over_limit = false) {
     JobOutcome o;
     o.ending = Ending::kError;
     o.error = std::move(error);
+    o.over_limit = over_limit;
     return o;
   }
 };

@@ -13,6 +13,8 @@
 #include "io/sweep.hpp"
 #include "plan/cost_estimate.hpp"
 #include "plan/expected_error.hpp"
+#include "service/child_process_executor.hpp"
+#include "service/in_process_executor.hpp"
 
 namespace sonodem::service {
 namespace {
@@ -68,6 +70,16 @@ JobManager::JobManager(ManagerOptions options)
   if (options_.acoustic_cache_bytes > 0) {
     acoustic_cache_ = std::make_unique<io::AcousticCacheDirectory>(options_.data_dir / "acoustic-cache",
                                                                    options_.acoustic_cache_bytes);
+  }
+  if (!options_.job_executable.empty()) {
+    executor_ = std::make_unique<ChildProcessExecutor>(
+        options_.job_executable, ChildProcessLimits{options_.job_memory_limit_bytes, options_.job_wall_limit_s,
+                           // The kernel's backstop, with room: a job uses at most its threads' time.
+                           options_.job_wall_limit_s * std::max(1, options_.threads_per_job) * 1.25 + 60.0},
+        options_.threads_per_job, acoustic_cache_ ? acoustic_cache_->directory() : std::filesystem::path{},
+        options_.acoustic_cache_bytes);
+  } else {
+    executor_ = std::make_unique<InProcessExecutor>(acoustic_cache_.get());
   }
 }
 
@@ -512,7 +524,7 @@ void JobManager::run_job(const store::JobRecord& record) {
       return io::JobOutcome::failed(fmt::format("the stored scene of {} is not a runnable scene: {}", id,
                                                 io::describe(prepared.violations)));
     }
-    return io::execute_job(prepared, options_.data_dir / record.result_file, *control, acoustic_cache_.get());
+    return executor_->run({id, stored.scene.get(), options_.data_dir / record.result_file}, *control);
   }();
 
   store::TransitionFields end;
@@ -541,7 +553,12 @@ void JobManager::run_job(const store::JobRecord& record) {
       break;
     case io::JobOutcome::Ending::kError:
       final_state = JobState::kFailed;
-      end.error_blob = error_blob(unreadable_row ? ErrorCode::kDataLoss : ErrorCode::kInternal, outcome.error);
+      end.error_blob = error_blob(unreadable_row      ? ErrorCode::kDataLoss
+                                  : outcome.over_limit ? ErrorCode::kResourceExhausted
+                                                       : ErrorCode::kInternal,
+                                  outcome.error);
+      // What ran until a limit stopped it stays on the job.
+      if (outcome.over_limit) end.report_blob = report_blob(outcome.report);
       break;
   }
 

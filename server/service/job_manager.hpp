@@ -29,6 +29,7 @@
 #include "core/run_control.hpp"
 #include "io/acoustic_cache.hpp"
 #include "service/job_backend.hpp"
+#include "service/job_executor.hpp"
 #include "service/job_subscriptions.hpp"
 #include "service/scene_cache.hpp"
 #include "service/service_error.hpp"
@@ -51,6 +52,13 @@ struct ManagerOptions {
   // The jobs' parsed canonical scenes kept in memory (service/scene_cache.hpp),
   // so reading a job never parses its stored JSON again.
   std::size_t scene_cache_bytes = std::size_t{64} << 20;
+  // Containment: each job runs as `<job_executable> __run-job` in its own
+  // process (service/child_process_executor.hpp) under these limits; the
+  // server passes its own executable. Empty: jobs run on the worker
+  // threads, without isolation (an embedded manager).
+  std::filesystem::path job_executable;
+  std::uint64_t job_memory_limit_bytes = 0;  // RLIMIT_AS of a job's process; 0: none
+  double job_wall_limit_s = 0;               // a job running longer is stopped and FAILED; 0: none
 };
 
 class JobManager final : public JobBackend {
@@ -135,6 +143,7 @@ class JobManager final : public JobBackend {
   store::JobStore store_;
   SceneCache scene_cache_;
   std::unique_ptr<io::AcousticCacheDirectory> acoustic_cache_;  // null: reuse off
+  std::unique_ptr<JobExecutor> executor_;
   mutable std::mutex mutex_;
   std::condition_variable work_;       // a job was queued, or stop (workers)
   std::map<std::string, LiveJob> live_;

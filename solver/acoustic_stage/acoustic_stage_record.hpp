@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/result_sink.hpp"
+#include "core/run_stopped.hpp"
 
 namespace sonodem {
 
@@ -58,11 +59,15 @@ struct AcousticStageRecord {
 // Protocol: load(key) returns the record, or nullopt; a nullopt reserves the
 // key for the caller, who then must call store() (success) or release()
 // (failure, cancel): meanwhile a load() of the same key from another thread
-// waits, so concurrent jobs of one sweep compute the acoustics once.
+// waits, so concurrent jobs of one sweep compute the acoustics once. The
+// wait asks stop_requested every few tens of milliseconds and throws
+// RunStopped (having reserved nothing) when it says yes, so a cancelled
+// job never waits for another job's acoustic stage to end.
 class AcousticStageCache {
  public:
   virtual ~AcousticStageCache() = default;
-  virtual std::optional<AcousticStageRecord> load(const std::string& key) = 0;
+  virtual std::optional<AcousticStageRecord> load(const std::string& key,
+                                                  const StopRequested& stop_requested = {}) = 0;
   virtual void store(const std::string& key, const AcousticStageRecord& record) = 0;
   virtual void release(const std::string& key) = 0;
 };

@@ -109,9 +109,14 @@ class DenseGrowth {
         duplicate_distance_(contact_distance * 1e-9),
         random_(seed) {}
 
-  void grow(int count) {
+  void grow(int count, const StopRequested& stop_requested) {
     particles_.reserve(static_cast<std::size_t>(count));
-    while (static_cast<int>(particles_.size()) < count) add(next_site());
+    while (static_cast<int>(particles_.size()) < count) {
+      // Every 32 particles: well under a millisecond apart at any size
+      // the validation admits.
+      if (stop_requested && particles_.size() % 32 == 0 && stop_requested()) throw RunStopped();
+      add(next_site());
+    }
   }
 
   std::vector<Eigen::Vector3d> take() { return std::move(particles_); }
@@ -308,7 +313,8 @@ std::vector<Eigen::Vector3d> fcc_cluster(int count, double neighbour_distance_m)
 }
 
 std::vector<Eigen::Vector3d> random_dense_cluster(int count, double radius_m,
-                                                  double neighbour_distance_m, std::uint64_t seed) {
+                                                  double neighbour_distance_m, std::uint64_t seed,
+                                                  const StopRequested& stop_requested) {
   require_count(count, "random_dense_cluster");
   require_positive(radius_m, "random_dense_cluster", "radius_m");
   require_positive(neighbour_distance_m, "random_dense_cluster", "neighbour_distance_m");
@@ -317,7 +323,7 @@ std::vector<Eigen::Vector3d> random_dense_cluster(int count, double radius_m,
         "random_dense_cluster: neighbour_distance_m must not exceed the touching distance 2 radius_m");
   }
   DenseGrowth growth(neighbour_distance_m, seed);
-  growth.grow(count);
+  growth.grow(count, stop_requested);
   std::vector<Eigen::Vector3d> result = growth.take();
   recentre(result);
   return result;

@@ -17,6 +17,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/run_stopped.hpp"
+
 namespace sonodem::dem {
 
 // The `count` points of a face-centred cubic lattice nearest to a lattice
@@ -54,8 +56,14 @@ std::vector<Eigen::Vector3d> fcc_cluster(int count, double neighbour_distance_m)
 // radius_m is the particle radius; it must be positive and is used only to
 // check that neighbour_distance_m lies in (0, 2 radius_m] (a contact
 // distance beyond touching would not be a packing).
+//
+// The growth is quadratic in count (seconds at several thousand
+// particles), so it asks stop_requested every few dozen particles and
+// throws RunStopped when it says yes: a cancel is honoured while a cluster
+// is being built.
 std::vector<Eigen::Vector3d> random_dense_cluster(int count, double radius_m,
-                                                  double neighbour_distance_m, std::uint64_t seed);
+                                                  double neighbour_distance_m, std::uint64_t seed,
+                                                  const StopRequested& stop_requested = {});
 
 // Cluster centres of a rows x columns grid in the (x, y) plane, z = 0,
 // numbered row-major from cluster 1 (element k - 1 is cluster k): column c

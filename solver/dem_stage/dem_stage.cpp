@@ -54,7 +54,7 @@ int find_root(std::vector<int>& parent, int k) {
 
 DemStage::DemStage(const Scene& scene) : DemStage(scene, plan_effects_as_resolved(scene)) {}
 
-DemStage::DemStage(const Scene& scene, const EffectPlan& plan)
+DemStage::DemStage(const Scene& scene, const EffectPlan& plan, const StopRequested& stop_requested)
     : scene_(scene), normal_law_(plan.normal_law), tangential_law_(plan.tangential), fluid_forces_(plan.fluid_forces) {
   if (normal_law_ == nullptr) throw std::invalid_argument("DEM stage: the scene's plan has no normal contact law");
   const Material material = dem_material(scene);
@@ -80,7 +80,8 @@ DemStage::DemStage(const Scene& scene, const EffectPlan& plan)
                              c.grid.column_spacing_m, c.grid.row_spacing_m);
     }
     const std::vector<Eigen::Vector3d> local =
-        c.packing == "random" ? random_dense_cluster(c.particle_count, radius, neighbour_distance, c.seed)
+        c.packing == "random" ? random_dense_cluster(c.particle_count, radius, neighbour_distance, c.seed,
+                                                     stop_requested)
                               : fcc_cluster(c.particle_count, neighbour_distance);
     for (std::size_t k = 0; k < centres.size(); ++k) {
       BuiltCluster b;

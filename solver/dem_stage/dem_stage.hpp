@@ -22,6 +22,7 @@
 #include "dem/particle_arrays.hpp"
 #include "core/result_sink.hpp"
 #include "core/run_control.hpp"
+#include "core/run_stopped.hpp"
 #include "core/stage.hpp"
 #include "coupling/cluster_traces.hpp"
 #include "plan/effect_plan.hpp"
@@ -31,7 +32,9 @@ namespace sonodem::dem {
 
 class DemStage final : public Stage {
  public:
-  DemStage(const Scene& scene, const EffectPlan& plan);
+  // Builds every cluster now (a random packing of thousands of particles
+  // takes seconds: stop_requested is asked meanwhile, RunStopped thrown).
+  DemStage(const Scene& scene, const EffectPlan& plan, const StopRequested& stop_requested = {});
   // Plans the scene's effects itself (tests, the accuracy study).
   explicit DemStage(const Scene& scene);
   // The coupled scene: each cluster's pulse is the dR/dt trace of the

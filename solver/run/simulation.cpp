@@ -10,6 +10,7 @@
 #include "acoustic_stage/acoustic_stage.hpp"
 #include "acoustic_stage/acoustic_stage_reuse.hpp"
 #include "bubble_stage/single_bubble_stage.hpp"
+#include "core/run_stopped.hpp"
 #include "core/solver_error.hpp"
 #include "core/stage.hpp"
 #include "core/thread_pool.hpp"
@@ -31,9 +32,14 @@ struct PlannedStage {
 // cost model's estimate of its wall time (the same coefficients that
 // SubmitJob's cost estimate reports). A stage the plan does not name is
 // never constructed, declares nothing and allocates nothing.
-std::vector<PlannedStage> build_stages(const Scene& scene, const EffectPlan& plan, int threads,
+//
+// Building can take seconds before any stage runs (a random cluster of
+// thousands of particles, the wait for another job computing the same
+// acoustic stage): both ask the stop flag and throw RunStopped.
+std::vector<PlannedStage> build_stages(const Scene& scene, const EffectPlan& plan, const RunControl& control,
                                        const AcousticReuse& reuse) {
-  const CostEstimate cost = estimate_cost(scene, threads);
+  const CostEstimate cost = estimate_cost(scene, control.threads);
+  const StopRequested stop_requested = [&control] { return control.stop_requested(); };
   std::vector<PlannedStage> stages;
   if (plan.single_bubble) {
     stages.push_back({std::make_unique<SingleBubbleStage>(scene, plan), cost.single_bubble_wall_s});
@@ -41,13 +47,13 @@ std::vector<PlannedStage> build_stages(const Scene& scene, const EffectPlan& pla
   // The DEM is built before the acoustic stage (which traces the clusters'
   // centres) but runs after it.
   std::unique_ptr<dem::DemStage> particles;
-  if (plan.dem) particles = std::make_unique<dem::DemStage>(scene, plan);
+  if (plan.dem) particles = std::make_unique<dem::DemStage>(scene, plan, stop_requested);
   if (plan.acoustic_stage) {
     // The acoustic stage, or its stored record from an earlier job with the
     // same acoustic inputs (then the stage is never built).
     std::optional<AcousticStageRecord> stored;
     const bool reusable = reuse.cache != nullptr && !reuse.key.empty();
-    if (reusable) stored = reuse.cache->load(reuse.key);
+    if (reusable) stored = reuse.cache->load(reuse.key, stop_requested);
     const ClusterTraceSource* traces = nullptr;
     if (stored) {
       auto replay = std::make_unique<AcousticReplayStage>(std::move(*stored));
@@ -125,7 +131,17 @@ RunReport run_simulation(const Scene& scene, ResultSink& sink, RunControl& contr
   report.effects = plan.effects;
   sink.set_effects(report.effects);
 
-  std::vector<PlannedStage> stages = build_stages(scene, plan, control.threads, reuse);
+  std::vector<PlannedStage> stages;
+  try {
+    stages = build_stages(scene, plan, control, reuse);
+  } catch (const RunStopped&) {
+    // Cancelled before any stage began: a result with the run's effects,
+    // no outputs and the cancel recorded.
+    report.cancelled = true;
+    sink.begin();
+    sink.finish(report, "");
+    return report;
+  }
   for (auto& s : stages) s.stage->declare_outputs(sink);
 
   // Progress over the whole run: each stage reports its own fraction,

@@ -301,6 +301,25 @@ TEST(RandomDenseCluster, RefusesBadArguments) {
   EXPECT_THROW(dem::fcc_cluster(5, std::nan("")), std::invalid_argument);
 }
 
+// A stop request is honoured while a cluster grows (building thousands of
+// particles takes seconds): the builder asks every 32 particles and throws
+// RunStopped; a predicate that never says stop changes nothing.
+TEST(RandomDenseCluster, AStopRequestEndsTheGrowthAndANeverStopChangesNothing) {
+  const double d = 2 * kRadius;
+  int asked = 0;
+  EXPECT_THROW(dem::random_dense_cluster(2000, kRadius, d, 7,
+                                         [&] { return ++asked > 3; }),
+               RunStopped);
+  EXPECT_EQ(asked, 4);  // stopped at the fourth check, after 96 particles, not after 2000
+  int never_asked = 0;
+  const Points with_predicate = dem::random_dense_cluster(55, kRadius, d, 7, [&] {
+    ++never_asked;
+    return false;
+  });
+  EXPECT_EQ(never_asked, 2);  // at 0 and 32 particles
+  EXPECT_EQ(with_predicate, dem::random_dense_cluster(55, kRadius, d, 7));
+}
+
 // ---------------------------------------------------------------------------
 // Grid of the paper (docs/physics.md section 1)
 

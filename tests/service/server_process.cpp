@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "io/example_scenes.hpp"
@@ -109,6 +110,27 @@ std::shared_ptr<grpc::Channel> ServerProcess::channel() const {
 
 std::unique_ptr<v1::SimulationService::Stub> ServerProcess::stub() const {
   return v1::SimulationService::NewStub(channel());
+}
+
+std::vector<pid_t> ServerProcess::child_pids() const {
+  // Every process whose parent is the server, from /proc/<pid>/stat
+  // ("pid (comm) state ppid ..."; comm may hold spaces, so read after ')').
+  std::vector<pid_t> pids;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line)) continue;
+    const auto close = line.rfind(')');
+    if (close == std::string::npos) continue;
+    std::istringstream rest(line.substr(close + 1));
+    char state = 0;
+    pid_t parent = 0;
+    if (rest >> state >> parent && parent == pid_) pids.push_back(static_cast<pid_t>(std::stol(name)));
+  }
+  return pids;
 }
 
 v1::Scene single_bubble_scene(double end_time_s) {

@@ -31,6 +31,9 @@ class ServerProcess {
   // 128 + signal).
   int stop(int signal_number, std::chrono::seconds timeout = std::chrono::seconds(30));
   bool running();
+  pid_t pid() const { return pid_; }
+  // The server's child processes now (a job's own process, one per running job).
+  std::vector<pid_t> child_pids() const;
 
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   const std::filesystem::path& data_dir() const { return data_dir_; }

@@ -5,6 +5,12 @@
 // unreadable record is a miss, not a failure.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
 #include <fstream>
 #include <thread>
 
@@ -187,6 +193,88 @@ TEST_F(AcousticCache, ACancelledStageIsNotStored) {
   RunOutcome after;  // and the key was released: this does not wait forever
   run(kCoupledScene, &cache, after);
   EXPECT_EQ(after.report.summary.at("acoustic.reused"), 0);
+}
+
+// A job waiting for another job's acoustic stage (same key) is cancelled:
+// the wait ends with RunStopped, reserving nothing, and run_simulation
+// reports a cancelled run; the holder's reservation is untouched.
+TEST_F(AcousticCache, ACancelWhileWaitingForAnotherRunsStageEndsTheWait) {
+  io::AcousticCacheDirectory cache(dir_);
+  const io::PreparedScene p = prepared(kCoupledScene);
+  const std::string key = io::acoustic_stage_key(p.validated);
+  ASSERT_FALSE(cache.load(key).has_value());  // this thread now holds the key
+
+  RunControl control;
+  control.threads = 1;
+  test_support::MemorySink sink;
+  std::atomic<bool> waiting_returned{false};
+  RunReport report;
+  std::thread waiter([&] {
+    report = run_simulation(p.resolved, sink, control, {&cache, key});
+    waiting_returned = true;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_FALSE(waiting_returned.load()) << "the second run must wait while the key is held";
+  control.request_stop();
+  waiter.join();  // would hang if the wait ignored the stop flag
+  EXPECT_TRUE(report.cancelled);
+  EXPECT_TRUE(sink.all_series().empty());
+
+  // The first holder still holds it: a third load waits until release.
+  std::atomic<bool> third_done{false};
+  std::thread third([&] {
+    EXPECT_FALSE(cache.load(key).has_value());
+    third_done = true;
+    cache.release(key);
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_FALSE(third_done.load());
+  cache.release(key);
+  third.join();
+  EXPECT_TRUE(third_done.load());
+}
+
+// Reservations hold across processes (the server runs every job in a child
+// process) and die with the process that held them: a child holds the key,
+// the parent waits, the child is killed without storing, and the parent's
+// load then reserves the key itself instead of waiting forever.
+TEST_F(AcousticCache, AReservationHoldsAcrossProcessesAndDiesWithItsHolder) {
+  const std::string key = io::acoustic_stage_key(prepared(kCoupledScene).validated);
+  int ready[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    io::AcousticCacheDirectory cache(dir_);
+    const bool missed = !cache.load(key).has_value();
+    const char byte = missed ? 'y' : 'n';
+    (void)!::write(ready[1], &byte, 1);
+    ::pause();  // holds the key until killed
+    ::_exit(0);
+  }
+  ::close(ready[1]);
+  char byte = 0;
+  ASSERT_EQ(::read(ready[0], &byte, 1), 1);
+  ::close(ready[0]);
+  ASSERT_EQ(byte, 'y');
+
+  io::AcousticCacheDirectory cache(dir_);
+  std::atomic<int> polls{0};
+  // Waits while the child holds the key (polls counts the stop checks).
+  std::thread killer([&] {
+    while (polls.load() < 5) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ::kill(child, SIGKILL);
+  });
+  const auto record = cache.load(key, [&] {
+    ++polls;
+    return false;
+  });
+  killer.join();
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  EXPECT_FALSE(record.has_value());
+  EXPECT_GE(polls.load(), 5) << "the load must have waited for the child's reservation";
+  cache.release(key);
 }
 
 }  // namespace
