@@ -130,7 +130,9 @@ TEST(JobContainment, AKilledOrCrashedJobProcessFailsThatJobAlone) {
   ServerProcess server({"--workers", "2"});
   auto stub = server.stub();
   const std::string neighbour = submit(*stub, long_running_scene(0.05));
-  wait_for_state(*stub, neighbour, v1::RUNNING);
+  // RUNNING is published at the claim, before the job's process starts; a
+  // progress sample comes from the process itself.
+  wait_for_job(*stub, neighbour, [](const v1::Job& j) { return j.state() == v1::RUNNING && j.progress().fraction() > 0; });
   const auto neighbour_pids = server.child_pids();
   ASSERT_EQ(neighbour_pids.size(), 1u);
 
