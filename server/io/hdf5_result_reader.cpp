@@ -2,9 +2,13 @@
 #include "io/hdf5_handles.hpp"
 
 #include <hdf5.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <initializer_list>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <system_error>
 #include <utility>
@@ -24,13 +28,28 @@ constexpr const char* kObservables = "/observables";
 constexpr const char* kParticles = "/particles";
 constexpr const char* kFields = "/fields";
 
-// Error helpers bound to the file's path, for messages.
+// The file's path as HDF5 saw it replaced by its display name: HDF5's own
+// messages (a failed open) quote the path, and the server must not show
+// its data directory.
+std::string scrubbed(std::string text, const std::string& real_path, const std::string& name) {
+  if (real_path.empty() || real_path == name) return text;
+  for (std::size_t at = text.find(real_path); at != std::string::npos; at = text.find(real_path, at + name.size()))
+    text.replace(at, real_path.size(), name);
+  return text;
+}
+
+// Error helpers bound to the file, for messages. path is the display name.
 struct Ctx {
   std::string path;
+  std::string real_path;
 
+  // An HDF5 call failed on a file that opened: its metadata is damaged or
+  // truncated (a sound file fails no read, and retries are capped, so it
+  // would not pass on a second try either).
   [[noreturn]] void fail(const std::string& what) const {
-    const std::string detail = hdf5_error_detail();
-    throw ResultFileError(fmt::format("result file {}: {} failed: {}", path, what, detail));
+    const std::string detail = scrubbed(hdf5_error_detail(), real_path, path);
+    throw ResultFileDamaged(
+        fmt::format("result file {} is damaged: {} failed: {}", path, what, detail));
   }
   Handle make(hid_t id, Handle::Closer closer, const std::string& what) const {
     if (id < 0) fail(what);
@@ -58,14 +77,6 @@ struct Ctx {
     return true;
   }
 };
-
-std::string context_path(hid_t file) {
-  const ssize_t n = H5Fget_name(file, nullptr, 0);
-  if (n <= 0) return "<unknown>";
-  std::string name(static_cast<std::size_t>(n), '\0');
-  H5Fget_name(file, name.data(), name.size() + 1);
-  return name;
-}
 
 // Reads a string dataset or attribute (scalar or 1-D, variable- or
 // fixed-length) into a vector; a scalar gives one element.
@@ -291,39 +302,102 @@ std::string normalize_series_name(std::string name) {
   return normalize_name(std::move(name), kObservables);
 }
 
-}  // namespace
+// Metadata reads in SWMR read mode (a file a writer has or had open). A
+// live writer's half-written update passes on a re-read a moment later;
+// 10 tries cover that. The default is 100, and HDF5 sleeps between tries,
+// twice as long each time from 1 ns (1.10.8 for the superblock, later
+// versions for all metadata): on a damaged superblock the 33rd sleep alone
+// is 4 s, the 100 tries never end, and the sleeps hold HDF5's global lock.
+// 10 tries sleep about 1 us in all.
+constexpr unsigned kSwmrReadAttempts = 10;
 
-Hdf5ResultReader::Hdf5ResultReader(const std::filesystem::path& path) : file_(H5I_INVALID_HID) {
-  QuietHdf5Errors quiet;
-  const Ctx ctx{path.string()};
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw ResultFileError(fmt::format("result file {} does not exist", ctx.path));
-  if (H5Fis_hdf5(path.c_str()) <= 0)
-    throw ResultFileError(fmt::format("{} is not an HDF5 file", ctx.path));
-
+Handle file_access(const Ctx& ctx, unsigned swmr_read_attempts) {
   Handle fapl = ctx.make(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "creating file access plist");
   // As the writer: use flock where there is one, do not fail where there
   // is none.
   ctx.check(H5Pset_file_locking(fapl.get(), true, true), "setting file locking");
-  // SWMR read opens a file being written (or left by a killed writer) and a
-  // closed one alike.
-  hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl.get());
+  if (swmr_read_attempts > 0)
+    ctx.check(H5Pset_metadata_read_attempts(fapl.get(), swmr_read_attempts), "capping metadata read attempts");
+  return fapl;
+}
+
+// One lock per file for every reader of it in this process, by device and
+// inode as HDF5 itself tells files apart: HDF5 shares one open file, and
+// one object per dataset, among all the identifiers a process opens on the
+// same file, and H5Drefresh (needed in SWMR mode to see a live writer's
+// appends) evicts and reloads that dataset's metadata while other
+// identifiers are open on it. Every identifier open on the dataset then
+// (the refreshed one too) reads chunk 0's samples for each chunk after it
+// (index 4096 on), with no error: issue 11's wrong ReadSeries replies, 8
+// threads reading one finished file each through its own reader (then
+// always in SWMR mode, so always refreshing). Finished files now open
+// without SWMR and are never refreshed; a killed writer's file still is. HDF5's global lock does not help: it is held per call, and
+// the identifiers stay open across calls. Holding this lock across each
+// public call (recursive: read_series lists the series first) keeps one
+// call at a time on a file's identifiers; HDF5 runs one call at a time
+// anyway, so little is lost.
+std::shared_ptr<std::recursive_mutex> lock_of_file(const std::filesystem::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return std::make_shared<std::recursive_mutex>();
+  using Key = std::pair<dev_t, ino_t>;
+  static std::mutex& registry_mutex = *new std::mutex;  // never destroyed: readers may outlive statics
+  static auto& registry = *new std::map<Key, std::weak_ptr<std::recursive_mutex>>;
+  const std::lock_guard guard(registry_mutex);
+  std::erase_if(registry, [](const auto& entry) { return entry.second.expired(); });
+  std::weak_ptr<std::recursive_mutex>& slot = registry[Key{st.st_dev, st.st_ino}];
+  std::shared_ptr<std::recursive_mutex> lock = slot.lock();
+  if (!lock) {
+    lock = std::make_shared<std::recursive_mutex>();
+    slot = lock;
+  }
+  return lock;
+}
+
+}  // namespace
+
+Hdf5ResultReader::Hdf5ResultReader(const std::filesystem::path& path, std::string display_name)
+    : file_(H5I_INVALID_HID),
+      path_(path.string()),
+      name_(display_name.empty() ? path.string() : std::move(display_name)) {
+  QuietHdf5Errors quiet;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw ResultFileError(fmt::format("result file {} does not exist", name_));
+  file_lock_ = lock_of_file(path);
+  const std::lock_guard lock(*file_lock_);
+  if (H5Fis_hdf5(path.c_str()) <= 0)
+    throw ResultFileDamaged(fmt::format("result file {} is damaged or not an HDF5 file", name_));
+
+  // A file its writer closed (every ended job's, unless the server was
+  // killed during the run) opens plainly: no SWMR, so no metadata read is
+  // ever retried. SWMR read mode retries a read whose checksum fails (see
+  // kSwmrReadAttempts): opening every file so, a damaged one stalled every
+  // HDF5 call in the process, the running jobs' writers included, and
+  // SIGTERM's drain with them (issue 11).
+  const Ctx ctx{name_, path_};
+  Handle plain = file_access(ctx, 0);
+  hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, plain.get());
   if (file < 0) {
-    const std::string swmr_detail = hdf5_error_detail();
-    // SWMR read needs the 1.10 file format; an older-format file (not ours,
-    // or written by another tool) opens plainly.
-    file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
-    if (file < 0)
-      throw ResultFileError(fmt::format(
-          "cannot open result file {}: {} (if the writer was killed before its run began, "
-          "the file was never made crash-safe; `h5clear -s` clears its open-for-write mark)",
-          ctx.path, swmr_detail));
+    // Refused: the superblock says a writer has the file open (a live
+    // one, or one killed before finish()), or the file is damaged. SWMR
+    // read opens the first; its few retries are for a live writer's
+    // half-written metadata and cost microseconds on a damaged file.
+    const std::string plain_detail = scrubbed(hdf5_error_detail(), path_, name_);
+    Handle swmr = file_access(ctx, kSwmrReadAttempts);
+    file = H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, swmr.get());
+    if (file < 0) {
+      const std::string swmr_detail = scrubbed(hdf5_error_detail(), path_, name_);
+      throw ResultFileDamaged(fmt::format(
+          "cannot open result file {}: it is damaged or was never made crash-safe: {}{} (if the writer "
+          "was killed before its run began, `h5clear -s` clears its open-for-write mark)",
+          name_, plain_detail, swmr_detail == plain_detail ? "" : "; in SWMR read mode: " + swmr_detail));
+    }
+    swmr_ = true;
   }
   file_ = file;
   try {
     if (!ctx.exists(file, "/h5md"))
-      throw ResultFileError(fmt::format("{} is not a result file (no /h5md)", ctx.path));
+      throw ResultFileError(fmt::format("{} is not a result file (no /h5md)", name_));
   } catch (...) {
     H5Fclose(file);
     throw;
@@ -332,12 +406,14 @@ Hdf5ResultReader::Hdf5ResultReader(const std::filesystem::path& path) : file_(H5
 
 Hdf5ResultReader::~Hdf5ResultReader() {
   QuietHdf5Errors quiet;
+  const std::lock_guard lock(*file_lock_);
   if (file_ >= 0) H5Fclose(file_);
 }
 
 std::vector<DatasetSummary> Hdf5ResultReader::datasets() const {
+  const std::lock_guard lock(*file_lock_);  // see lock_of_file
   QuietHdf5Errors quiet;
-  const Ctx ctx{context_path(file_)};
+  const Ctx ctx{name_, path_};
   std::vector<std::string> paths;
   const herr_t r = H5Lvisit(
       file_, H5_INDEX_NAME, H5_ITER_INC,
@@ -372,31 +448,33 @@ std::vector<DatasetSummary> Hdf5ResultReader::datasets() const {
 }
 
 std::vector<std::string> Hdf5ResultReader::series_names() const {
+  const std::lock_guard lock(*file_lock_);  // see lock_of_file
   QuietHdf5Errors quiet;
-  const Ctx ctx{context_path(file_)};
+  const Ctx ctx{name_, path_};
   return leaf_names(ctx, file_, kObservables, {"time", "value"});
 }
 
 SeriesData Hdf5ResultReader::read_series(const std::string& name, std::uint64_t offset,
                                          std::uint64_t limit) const {
+  const std::lock_guard lock(*file_lock_);  // see lock_of_file
   const std::string short_name = normalize_series_name(name);
   const auto valid = series_names();
   if (!std::binary_search(valid.begin(), valid.end(), short_name)) {
     throw ResultFileError(fmt::format(
-        "no series '{}' in result file {}; valid series: {}", name, context_path(file_),
+        "no series '{}' in result file {}; valid series: {}", name, name_,
         valid.empty() ? std::string("(none)") : fmt::format("{}", fmt::join(valid, ", "))));
   }
   QuietHdf5Errors quiet;
-  const Ctx ctx{context_path(file_)};
+  const Ctx ctx{name_, path_};
   const std::string base = std::string(kObservables) + "/" + short_name;
   Handle time = ctx.make(H5Dopen2(file_, (base + "/time").c_str(), H5P_DEFAULT), H5Dclose,
                          "opening " + base + "/time");
   Handle value = ctx.make(H5Dopen2(file_, (base + "/value").c_str(), H5P_DEFAULT), H5Dclose,
                           "opening " + base + "/value");
-  unsigned intent = 0;
-  ctx.check(H5Fget_intent(file_, &intent), "getting the file's open mode");
-  if ((intent & H5F_ACC_SWMR_READ) != 0) {
-    // A live writer may have extended the series since the file was opened.
+  if (swmr_) {
+    // A live writer may have extended the series since the file was
+    // opened. Safe only because no other identifier of these datasets is
+    // open in this process now (file_lock_, see lock_of_file).
     ctx.check(H5Drefresh(time.get()), "refreshing " + base + "/time");
     ctx.check(H5Drefresh(value.get()), "refreshing " + base + "/value");
   }
@@ -421,8 +499,9 @@ std::vector<std::string> Hdf5ResultReader::frame_names() const { return frame_na
 std::vector<std::string> Hdf5ResultReader::field_names() const { return frame_names_under(kFields); }
 
 std::vector<std::string> Hdf5ResultReader::frame_names_under(const char* root) const {
+  const std::lock_guard lock(*file_lock_);  // see lock_of_file
   QuietHdf5Errors quiet;
-  const Ctx ctx{context_path(file_)};
+  const Ctx ctx{name_, path_};
   return leaf_names(ctx, file_, root, {"step", "time", "value"}, std::string(root) == kFields);
 }
 
@@ -436,15 +515,16 @@ FrameData Hdf5ResultReader::read_field(const std::string& name, std::uint64_t of
 
 FrameData Hdf5ResultReader::read_frames_under(const char* root, const std::string& name, std::uint64_t offset,
                                               std::uint64_t limit) const {
+  const std::lock_guard lock(*file_lock_);  // see lock_of_file
   const std::string short_name = normalize_name(name, root);
   const auto valid = frame_names_under(root);
   if (!std::binary_search(valid.begin(), valid.end(), short_name)) {
     throw ResultFileError(fmt::format(
-        "no frames '{}' in result file {}; valid frames: {}", name, context_path(file_),
+        "no frames '{}' in result file {}; valid frames: {}", name, name_,
         valid.empty() ? std::string("(none)") : fmt::format("{}", fmt::join(valid, ", "))));
   }
   QuietHdf5Errors quiet;
-  const Ctx ctx{context_path(file_)};
+  const Ctx ctx{name_, path_};
   const std::string base = std::string(root) + "/" + short_name;
   auto open = [&](const char* leaf) {
     const std::string p = base + "/" + leaf;
@@ -453,10 +533,9 @@ FrameData Hdf5ResultReader::read_frames_under(const char* root, const std::strin
   Handle step = open("step");
   Handle time = open("time");
   Handle value = open("value");
-  unsigned intent = 0;
-  ctx.check(H5Fget_intent(file_, &intent), "getting the file's open mode");
-  if ((intent & H5F_ACC_SWMR_READ) != 0) {
-    // A live writer may have appended frames since the file was opened.
+  if (swmr_) {
+    // A live writer may have appended frames since the file was opened
+    // (safe under file_lock_, as in read_series).
     ctx.check(H5Drefresh(step.get()), "refreshing " + base + "/step");
     ctx.check(H5Drefresh(time.get()), "refreshing " + base + "/time");
     ctx.check(H5Drefresh(value.get()), "refreshing " + base + "/value");
@@ -526,8 +605,9 @@ FrameData Hdf5ResultReader::read_frames_under(const char* root, const std::strin
 }
 
 std::string Hdf5ResultReader::scene_json() const {
+  const std::lock_guard lock(*file_lock_);  // see lock_of_file
   QuietHdf5Errors quiet;
-  const Ctx ctx{context_path(file_)};
+  const Ctx ctx{name_, path_};
   if (!ctx.path_exists(file_, "/parameters/scene"))
     throw ResultFileError(fmt::format("result file {} has no /parameters/scene", ctx.path));
   Handle dset = ctx.make(H5Dopen2(file_, "/parameters/scene", H5P_DEFAULT), H5Dclose,
@@ -537,8 +617,9 @@ std::string Hdf5ResultReader::scene_json() const {
 }
 
 std::vector<std::string> Hdf5ResultReader::effects() const {
+  const std::lock_guard lock(*file_lock_);  // see lock_of_file
   QuietHdf5Errors quiet;
-  const Ctx ctx{context_path(file_)};
+  const Ctx ctx{name_, path_};
   // Absent in a file whose writer died before begin(): no effects recorded.
   if (!ctx.path_exists(file_, "/parameters/effects")) return {};
   Handle dset = ctx.make(H5Dopen2(file_, "/parameters/effects", H5P_DEFAULT), H5Dclose,
@@ -547,8 +628,9 @@ std::vector<std::string> Hdf5ResultReader::effects() const {
 }
 
 std::map<std::string, std::string> Hdf5ResultReader::run_info() const {
+  const std::lock_guard lock(*file_lock_);  // see lock_of_file
   QuietHdf5Errors quiet;
-  const Ctx ctx{context_path(file_)};
+  const Ctx ctx{name_, path_};
   std::map<std::string, std::string> info;
   if (!ctx.path_exists(file_, "/parameters/run")) return info;
   Handle run = ctx.make(H5Oopen(file_, "/parameters/run", H5P_DEFAULT), H5Oclose,
@@ -576,8 +658,9 @@ std::map<std::string, std::string> Hdf5ResultReader::run_info() const {
 namespace sonodem::io {
 
 std::pair<std::vector<double>, std::vector<double>> Hdf5ResultReader::field_grid() const {
+  const std::lock_guard lock(*file_lock_);  // see lock_of_file
   QuietHdf5Errors quiet;
-  const Ctx ctx{context_path(file_)};
+  const Ctx ctx{name_, path_};
   std::pair<std::vector<double>, std::vector<double>> out;
   if (!ctx.exists(file_, "/fields/grid/r_m") || !ctx.exists(file_, "/fields/grid/z_m")) return out;
   for (auto [path, dst] : {std::pair{"/fields/grid/r_m", &out.first}, std::pair{"/fields/grid/z_m", &out.second}}) {

@@ -1,10 +1,15 @@
-// Reads a result file written by Hdf5ResultWriter, including a partial file
-// left by a crashed writer (opened in SWMR read mode).
+// Reads a result file written by Hdf5ResultWriter: a finished one (opened
+// plainly), or one a writer still has open or left open when it was killed
+// (opened in SWMR read mode, with few metadata read retries). Readers may be
+// used from many threads at once, on one file or several; a damaged file
+// fails each call with ResultFileDamaged at once (no retry loop).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -15,6 +20,13 @@ namespace sonodem::io {
 class ResultFileError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+// The file is there but HDF5 cannot read it: damaged or truncated metadata
+// (or not HDF5 at all). The server answers DATA_LOSS.
+class ResultFileDamaged : public ResultFileError {
+ public:
+  using ResultFileError::ResultFileError;
 };
 
 struct DatasetSummary {
@@ -49,8 +61,11 @@ struct FrameData {
 
 class Hdf5ResultReader {
  public:
-  // Throws ResultFileError when the file is missing or not a result file.
-  explicit Hdf5ResultReader(const std::filesystem::path& path);
+  // Throws ResultFileError when the file is missing or not a result file,
+  // ResultFileDamaged when it cannot be read. display_name names the file
+  // in every message (default: the path): the server gives the file's name
+  // so that no message shows its data directory.
+  explicit Hdf5ResultReader(const std::filesystem::path& path, std::string display_name = {});
   ~Hdf5ResultReader();
   Hdf5ResultReader(const Hdf5ResultReader&) = delete;
   Hdf5ResultReader& operator=(const Hdf5ResultReader&) = delete;
@@ -91,6 +106,12 @@ class Hdf5ResultReader {
   FrameData read_frames_under(const char* root, const std::string& name, std::uint64_t offset,
                               std::uint64_t limit) const;
   long long file_;  // hid_t, kept out of the header
+  bool swmr_ = false;  // opened in SWMR read mode: a writer has or had it open
+  std::string path_;   // as opened; replaced by name_ in HDF5's messages
+  std::string name_;   // the file in messages
+  // Shared by every reader of this file in the process, held across each
+  // call (hdf5_result_reader.cpp, lock_of_file, says why).
+  std::shared_ptr<std::recursive_mutex> file_lock_;
 };
 
 }  // namespace sonodem::io
