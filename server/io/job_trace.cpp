@@ -39,7 +39,9 @@ std::optional<FieldViolation> resolve_job_trace(v1::Scene& scene, const JobResul
 
   SeriesData data;
   try {
-    Hdf5ResultReader reader(file);
+    // A job's file is named without the server's data directory; a
+    // result_file (`sonodem run`) as the user gave it.
+    Hdf5ResultReader reader(file, trace.job_id().empty() ? file.string() : file.filename().string());
     data = reader.read_series(series);
   } catch (const std::exception& e) {
     return FieldViolation{"pulse.job_trace.series", series, fmt::format("a series of {}", source), e.what()};

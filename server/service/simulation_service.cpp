@@ -56,7 +56,8 @@ grpc::ServerUnaryReactor* SimulationService::ListResults(grpc::CallbackServerCon
   return finished(context, guarded([&] {
                     require_job_id(request->job_id());
                     const auto path = jobs_.result_path(request->job_id());
-                    io::Hdf5ResultReader reader(path);
+                    // Messages name the file, not the data directory.
+                    io::Hdf5ResultReader reader(path, path.filename().string());
                     response->set_job_id(request->job_id());
                     for (const auto& d : reader.datasets()) {
                       auto* info = response->add_datasets();
@@ -78,7 +79,8 @@ grpc::ServerUnaryReactor* SimulationService::ReadSeries(grpc::CallbackServerCont
                       throw ServiceError(ErrorCode::kInvalidArgument, "series name is empty",
                                          {{"name", "", "a series such as bubble/radius (see ListResults)", ""}});
                     }
-                    io::Hdf5ResultReader reader(jobs_.result_path(request->job_id()));
+                    const auto path = jobs_.result_path(request->job_id());
+                    io::Hdf5ResultReader reader(path, path.filename().string());
                     const auto data = reader.read_series(request->name(), request->offset(), request->limit());
                     response->set_name(data.name);
                     response->set_unit(data.unit);

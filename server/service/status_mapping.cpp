@@ -18,6 +18,8 @@ grpc::Status status_of_current_exception() {
     throw;
   } catch (const ServiceError& e) {
     return to_status(e);
+  } catch (const io::ResultFileDamaged& e) {
+    return grpc::Status(grpc::StatusCode::DATA_LOSS, e.what());
   } catch (const io::ResultFileError& e) {
     return grpc::Status(grpc::StatusCode::NOT_FOUND, e.what());
   } catch (const std::exception& e) {
