@@ -11,7 +11,10 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 
+#include <unistd.h>
+
 #include <csignal>
+#include <filesystem>
 #include <fstream>
 #include <thread>
 
@@ -30,7 +33,29 @@ struct ServerOptions {
   double drain_timeout_s = 30.0;
   double acoustic_cache_gib = 4.0;
   std::string port_file;
+  // Per-job limits; 0 = the machine's default (machine_job_limits below).
+  double max_job_memory_gib = 0;
+  double max_job_hours = 0;
+  double max_job_output_gib = 0;
 };
+
+// Per-job limits that fit this machine: workers' jobs may each use their
+// share of 80% of the physical memory and half of the data directory's free
+// disk; and two days of predicted wall time. An option given wins.
+sonodem::JobLimits machine_job_limits(const ServerOptions& opt) {
+  sonodem::JobLimits limits;
+  const double physical = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
+  std::error_code ec;
+  const auto space = std::filesystem::space(opt.data_dir, ec);
+  const double free_disk = ec ? 0.0 : static_cast<double>(space.available);
+  constexpr double kGiB = 1073741824.0;
+  limits.memory_bytes = {opt.max_job_memory_gib > 0 ? opt.max_job_memory_gib * kGiB : 0.8 * physical / opt.workers,
+                         "--max-job-memory-gib"};
+  limits.wall_s = {(opt.max_job_hours > 0 ? opt.max_job_hours : 48.0) * 3600.0, "--max-job-hours"};
+  limits.output_bytes = {opt.max_job_output_gib > 0 ? opt.max_job_output_gib * kGiB : 0.5 * free_disk,
+                         "--max-job-output-gib"};
+  return limits;
+}
 
 }  // namespace
 
@@ -63,6 +88,19 @@ int main(int argc, char** argv) {
                  "disk budget of the reused acoustic-stage records in DATA_DIR/acoustic-cache (0: no reuse)")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
+  app.add_option("--max-job-memory-gib", opt.max_job_memory_gib,
+                 "refuse jobs whose estimated memory is above this (0: 80% of physical memory / workers)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  app.add_option("--max-job-hours", opt.max_job_hours,
+                 "refuse jobs whose predicted wall time is above this (0: 48 h)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  app.add_option("--max-job-output-gib", opt.max_job_output_gib,
+                 "refuse jobs whose estimated result file is above this, and stop a job that writes more "
+                 "(0: half the data directory's free disk at start)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
   app.add_option("--port-file", opt.port_file, "write the bound port here once listening");
   try {
     app.parse(argc, argv);
@@ -88,6 +126,8 @@ int main(int argc, char** argv) {
     mo.threads_per_job = opt.threads_per_job > 0
                              ? opt.threads_per_job
                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / opt.workers);
+    std::filesystem::create_directories(opt.data_dir);
+    mo.job_limits = machine_job_limits(opt);
     sonodem::service::JobManager manager(mo);
     sonodem::service::SimulationService service(manager);
 

@@ -48,6 +48,8 @@ file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*
 add_executable(sonodem_unit_tests ${UNIT_TEST_SOURCES})
 target_include_directories(sonodem_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sonodem_unit_tests PRIVATE sonodem_io sonodem_store sonodem_service GTest::gtest_main)
+# The scene fuzzer's seeds (test_scene_fuzz.cpp).
+target_compile_definitions(sonodem_unit_tests PRIVATE SONODEM_FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus")
 gtest_discover_tests(sonodem_unit_tests DISCOVERY_TIMEOUT 60)
 
 # The service through a real server process on loopback with real clients;

@@ -19,6 +19,7 @@ v1::CostEstimate to_proto(const CostEstimate& e, const std::vector<ExpectedError
   m.set_dem_steps(e.dem_steps);
   m.set_dem_time_step_s(e.dem_time_step_s);
   m.set_memory_bytes(e.memory_bytes);
+  m.set_output_bytes(e.output_bytes);
   m.set_threads(e.threads);
   m.set_acoustic_wall_s(e.acoustic_wall_s);
   m.set_bubble_wall_s(e.bubble_wall_s);
@@ -48,6 +49,7 @@ void accumulate(v1::CostEstimate& a, const v1::CostEstimate& b) {
   a.set_dem_systems(a.dem_systems() + b.dem_systems());
   a.set_dem_steps(a.dem_steps() + b.dem_steps());
   a.set_memory_bytes(std::max(a.memory_bytes(), b.memory_bytes()));
+  a.set_output_bytes(a.output_bytes() + b.output_bytes());
   a.set_threads(std::max(a.threads(), b.threads()));
   a.set_acoustic_wall_s(a.acoustic_wall_s() + b.acoustic_wall_s());
   a.set_bubble_wall_s(a.bubble_wall_s() + b.bubble_wall_s());

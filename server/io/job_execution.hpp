@@ -14,6 +14,7 @@
 #include "acoustic_stage/acoustic_stage_record.hpp"
 #include "core/result_sink.hpp"
 #include "core/run_control.hpp"
+#include "plan/job_limits.hpp"
 
 namespace sonodem::io {
 
@@ -47,7 +48,10 @@ struct JobOutcome {
 // `control`. With a cache, a stored acoustic stage for the same acoustic
 // inputs is replayed and a computed one stored. Never throws: every failure
 // is an outcome, and the result file (when it could be opened) records it.
+// With a finite output_limit the run is stopped (kSolverFailed, naming the
+// limit and its option) before the result file's data passes it
+// (io/output_budget_sink.hpp).
 JobOutcome execute_job(const PreparedScene& prepared, const std::filesystem::path& result_file,
-                       RunControl& control, AcousticStageCache* acoustic_cache);
+                       RunControl& control, AcousticStageCache* acoustic_cache, const JobLimit& output_limit = {});
 
 }  // namespace sonodem::io

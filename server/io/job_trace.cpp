@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "io/hdf5_result_reader.hpp"
+#include "plan/scene_caps.hpp"
 
 namespace sonodem::io {
 
@@ -40,6 +41,16 @@ std::optional<FieldViolation> resolve_job_trace(v1::Scene& scene, const JobResul
   SeriesData data;
   try {
     Hdf5ResultReader reader(file);
+    // The length first, from one sample: a long series is refused before
+    // it is read (a 5e6-sample trace cost 15 s and 390 MiB, then became a
+    // 181 MB scene).
+    const std::uint64_t total = reader.read_series(series, 0, 1).total_samples;
+    if (total > kMaxTablePoints) {
+      return FieldViolation{"pulse.job_trace.series", series, fmt::format("at most {} samples", kMaxTablePoints),
+                            fmt::format("it has {}; the trace becomes pulse.table, capped at {} points "
+                                        "(admission cap, solver/plan/scene_caps.hpp)",
+                                        total, kMaxTablePoints)};
+    }
     data = reader.read_series(series);
   } catch (const std::exception& e) {
     return FieldViolation{"pulse.job_trace.series", series, fmt::format("a series of {}", source), e.what()};

@@ -114,6 +114,16 @@ void JobManager::check_request_id(const std::string& request_id) {
   }
 }
 
+// Admission's per-job limits (ManagerOptions::job_limits), before anything
+// is stored: a job the server could never hold is refused, not queued.
+void JobManager::check_job_limits_or_throw(const CostEstimate& estimate, const std::string& what) const {
+  const FieldViolations over = check_job_limits(estimate, options_.job_limits);
+  if (over.empty()) return;
+  throw ServiceError(ErrorCode::kResourceExhausted,
+                     fmt::format("{}the job is over this server's per-job limits:\n{}", what, io::describe(over)),
+                     over);
+}
+
 v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
   if (draining()) throw ServiceError(ErrorCode::kUnavailable, "the server is shutting down");
   // A pulse from another job's results becomes the table it names first,
@@ -148,10 +158,11 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
                                    io::describe(prepared.violations)),
                        prepared.violations);
   }
+  const CostEstimate estimate = estimate_cost(prepared.resolved, options_.threads_per_job);
+  check_job_limits_or_throw(estimate, "");
   v1::SubmitJobResponse response;
   *response.mutable_validated_scene() = prepared.validated;
-  *response.mutable_cost_estimate() =
-      io::to_proto(estimate_cost(prepared.resolved, options_.threads_per_job), expected_errors(prepared.resolved));
+  *response.mutable_cost_estimate() = io::to_proto(estimate, expected_errors(prepared.resolved));
   if (request.validate_only()) return response;
 
   check_request_id(request.request_id());
@@ -203,10 +214,11 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
   const std::string parent_json = io::scene_to_json(parent_scene, /*pretty=*/false);
   v1::SubmitJobResponse response;
   *response.mutable_validated_scene() = parent_scene;
-  for (const auto& child : plan.children) {
-    io::accumulate(*response.mutable_cost_estimate(),
-                   io::to_proto(estimate_cost(child.prepared.resolved, options_.threads_per_job),
-                                expected_errors(child.prepared.resolved)));
+  for (std::size_t i = 0; i < plan.children.size(); ++i) {
+    const auto& child = plan.children[i];
+    const CostEstimate estimate = estimate_cost(child.prepared.resolved, options_.threads_per_job);
+    check_job_limits_or_throw(estimate, fmt::format("sweep child {}: ", i + 1));
+    io::accumulate(*response.mutable_cost_estimate(), io::to_proto(estimate, expected_errors(child.prepared.resolved)));
   }
   if (request.validate_only()) return response;
 
@@ -512,7 +524,8 @@ void JobManager::run_job(const store::JobRecord& record) {
       return io::JobOutcome::failed(fmt::format("the stored scene of {} is not a runnable scene: {}", id,
                                                 io::describe(prepared.violations)));
     }
-    return io::execute_job(prepared, options_.data_dir / record.result_file, *control, acoustic_cache_.get());
+    return io::execute_job(prepared, options_.data_dir / record.result_file, *control, acoustic_cache_.get(),
+                           options_.job_limits.output_bytes);
   }();
 
   store::TransitionFields end;

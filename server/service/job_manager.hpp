@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "core/run_control.hpp"
+#include "plan/job_limits.hpp"
 #include "io/acoustic_cache.hpp"
 #include "service/job_backend.hpp"
 #include "service/job_subscriptions.hpp"
@@ -51,6 +52,14 @@ struct ManagerOptions {
   // The jobs' parsed canonical scenes kept in memory (service/scene_cache.hpp),
   // so reading a job never parses its stored JSON again.
   std::size_t scene_cache_bytes = std::size_t{64} << 20;
+  // Per-job limits (plan/job_limits.hpp): a scene whose cost estimate
+  // passes one is refused at SubmitJob (validate_only too) with
+  // RESOURCE_EXHAUSTED naming the limit and its option; the output cap is
+  // also held while the job writes. Infinite (the default here) = none;
+  // sonodem-server sets all three (--max-job-memory-gib, --max-job-hours,
+  // --max-job-output-gib). The memory limit is also what a run-time guard
+  // (rlimits of a job's process) should use.
+  JobLimits job_limits;
 };
 
 class JobManager final : public JobBackend {
@@ -106,6 +115,7 @@ class JobManager final : public JobBackend {
 
   v1::SubmitJobResponse submit_sweep(const v1::SubmitJobRequest& request);
   void check_request_id(const std::string& request_id);
+  void check_job_limits_or_throw(const CostEstimate& estimate, const std::string& what) const;
   v1::Job cancel_sweep(const store::JobRecord& record);
   // A sweep parent's children, table and progress, onto `job`.
   void fill_sweep(v1::Job& job, const store::JobRecord& record, bool with_table);

@@ -39,6 +39,14 @@ std::int64_t count_contacts(const std::vector<Eigen::Vector3d>& x, const std::ve
   return contacts;
 }
 
+// Bytes one series takes in the result file: time and value datasets,
+// each in chunks of 4096 float64 (server/io/hdf5_result_writer.cpp), and
+// even an empty series allocates its first chunks.
+constexpr double kSeriesChunkSamples = 4096;
+double series_bytes(double samples) {
+  return 2.0 * std::max(1.0, std::ceil(samples / kSeriesChunkSamples)) * kSeriesChunkSamples * 8.0;
+}
+
 std::string human_bytes(double b) {
   if (b >= 1e9) return fmt::format("{:.2f} GB", b * 1e-9);
   if (b >= 1e6) return fmt::format("{:.1f} MB", b * 1e-6);
@@ -106,12 +114,38 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
                         "cell one");
     }
     e.memory_bytes += static_cast<double>(e.acoustic_cells) * 8.0 * 2.0;  // p_start/p_end of the source protocol
+    // Output of the stage: each probe (and each cluster's trace point in a
+    // coupled scene) 3 series, 7 with bubbles, at probe_samples_per_period
+    // of the sonotrode; a trace point's pulse_velocity at every step; the
+    // field snapshots (pressure; with bubbles also radius and void fraction).
+    const double probe_samples =
+        std::floor(end * scene.outputs.probe_samples_per_period * scene.sonotrode.frequency_hz) + 2;
+    const double series_per_point = plan.bubble_field ? 7.0 : 3.0;
+    double points = static_cast<double>(scene.outputs.probes.size());
+    double stage_output = 0;
+    if (plan.coupled) {
+      const Clusters& c = scene.clusters;
+      const double clusters = c.centres_m.empty() ? static_cast<double>(c.grid.rows) * c.grid.columns
+                                                  : static_cast<double>(c.centres_m.size());
+      points += clusters;
+      stage_output += clusters * series_bytes(static_cast<double>(e.acoustic_steps) + 1);
+    }
+    stage_output += points * series_per_point * series_bytes(probe_samples);
+    e.field_frame_bytes = static_cast<double>(scene.outputs.field_snapshot_times_s.size()) *
+                          static_cast<double>(nr) * nz * 8.0 * (plan.bubble_field ? 3.0 : 1.0);
+    stage_output += e.field_frame_bytes;
+    e.output_bytes += stage_output;
+    // The recorder (acoustic_stage_recorder.hpp) holds all of it until the
+    // stage ends; counted whether or not the server reuses the stage.
+    e.recorder_bytes = stage_output;
+    e.memory_bytes += stage_output;
   } else if (plan.single_bubble) {
     const double max_step = scene.numerics.bubble.max_step_s;
     e.single_bubble_steps = std::ceil(end / max_step) * k.single_bubble_steps_per_max_step;
     e.single_bubble_wall_s = e.single_bubble_steps * k.single_bubble_ns_per_step * 1e-9;
     const double samples = std::ceil(end / scene.outputs.sample_interval_s) + 1;
     e.memory_bytes += samples * 5 * 16.0;
+    e.output_bytes += 5 * series_bytes(samples);
   }
 
   if (plan.dem && plan.normal_law != nullptr) {
@@ -173,6 +207,15 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
     // Per particle: the structure of arrays (~22 doubles), its neighbour
     // list entries with contact history (~12 per particle, ~120 bytes each).
     e.memory_bytes += static_cast<double>(e.dem_particles) * (22 * 8.0 + 12 * 120.0);
+    // Output: per cluster (and the explicit particles' system) d_agg,
+    // subclusters and largest_subcluster at each sample and snapshot; per
+    // snapshot, each particle's position and velocity (float64 x 3) and
+    // its sub-cluster label (int32).
+    const double snapshots = static_cast<double>(scene.outputs.snapshot_times_s.size());
+    const double dem_samples = std::ceil(end / scene.outputs.dem_sample_interval_s) + 2 + snapshots;
+    const double groups = static_cast<double>(e.dem_clusters) + (explicit_particles.empty() ? 0.0 : 1.0);
+    e.particle_frame_bytes = snapshots * static_cast<double>(e.dem_particles) * (6 * 8.0 + 4.0);
+    e.output_bytes += groups * 3 * series_bytes(dem_samples) + e.particle_frame_bytes;
     if (plan.coupled) {
       // The coupled scene keeps dR/dt, v_r, v_z and t of every acoustic
       // step for each cluster.
@@ -207,7 +250,12 @@ std::string describe_cost(const CostEstimate& e) {
                        e.dem_particles, e.dem_clusters, e.dem_contacts, e.dem_steps, e.dem_time_step_s, e.dem_systems,
                        human_seconds(e.dem_wall_s));
   }
-  out += fmt::format("  memory: ~{}\n", human_bytes(e.memory_bytes));
+  out += fmt::format("  memory: ~{}", human_bytes(e.memory_bytes));
+  if (e.recorder_bytes > 0) out += fmt::format(" (of which the acoustic-stage recorder ~{})", human_bytes(e.recorder_bytes));
+  out += fmt::format("\n  result file: ~{}", human_bytes(e.output_bytes));
+  if (e.field_frame_bytes > 0) out += fmt::format(" (field snapshots ~{})", human_bytes(e.field_frame_bytes));
+  if (e.particle_frame_bytes > 0) out += fmt::format(" (particle snapshots ~{})", human_bytes(e.particle_frame_bytes));
+  out += "\n";
   out += fmt::format("  predicted wall time: ~{} on {} thread(s) (a guide, within a factor of about 2)\n",
                      human_seconds(e.total_wall_s), e.threads);
   for (const auto& n : e.notes) out += "  note: " + n + "\n";

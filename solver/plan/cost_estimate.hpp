@@ -77,8 +77,18 @@ struct CostEstimate {
   std::int64_t dem_steps = 0;           // per system
   double dem_time_step_s = 0;
   // Memory of the solver's state [bytes] (fields, bubbles, particles,
-  // neighbour lists, the coupled scene's traces; results stream out).
+  // neighbour lists, the coupled scene's traces, and the acoustic-stage
+  // recorder, which keeps every series and field frame the stage writes
+  // for reuse by later jobs; results stream out otherwise).
   double memory_bytes = 0;
+  // Bytes of the result file's data: every series (probes, trace points,
+  // cluster series, the single bubble's) as its HDF5 chunks of 4096
+  // samples, field snapshots, particle snapshots. The file's own metadata
+  // (a few hundred kB) is left out.
+  double output_bytes = 0;
+  double field_frame_bytes = 0;     // of output_bytes: the acoustic field snapshots
+  double particle_frame_bytes = 0;  // of output_bytes: the DEM snapshots
+  double recorder_bytes = 0;        // of memory_bytes: the acoustic-stage recorder
   // Predicted wall time [s] per stage and in all, on `threads` threads
   // (bubble cells and independent DEM systems run in parallel; the wave
   // update on one thread).

@@ -9,6 +9,7 @@
 #include "acoustic/stability.hpp"
 #include "plan/acoustic_settings_for.hpp"
 #include "plan/effect_plan.hpp"
+#include "plan/scene_caps.hpp"
 
 namespace sonodem {
 namespace {
@@ -125,13 +126,14 @@ void check_dem(const Scene& s, FieldViolations& out) {
     }
     std::size_t clusters = c.centres_m.size();
     if (c.centres_m.empty()) {
-      if (!(c.grid.rows >= 1 && c.grid.rows <= 1000)) out.push_back({"clusters.grid.rows", std::to_string(c.grid.rows), "[1, 1000]", ""});
-      if (!(c.grid.columns >= 1 && c.grid.columns <= 1000)) out.push_back({"clusters.grid.columns", std::to_string(c.grid.columns), "[1, 1000]", ""});
+      // rows and columns are admission caps (plan/scene_caps.cpp), checked
+      // before this runs.
       check_range(out, "clusters.grid.column_spacing_m", c.grid.column_spacing_m, 0.0, 10.0);
       check_range(out, "clusters.grid.row_spacing_m", c.grid.row_spacing_m, 0.0, 10.0);
       check_range(out, "clusters.grid.first_column_x_m", c.grid.first_column_x_m, -10.0, 10.0);
       check_range(out, "clusters.grid.first_row_y_m", c.grid.first_row_y_m, -10.0, 10.0);
-      clusters = static_cast<std::size_t>(std::max(0, c.grid.rows) * std::max(0, c.grid.columns));
+      // In 64 bits: rows x columns of int would overflow before a range check.
+      clusters = static_cast<std::size_t>(std::max(0, c.grid.rows)) * static_cast<std::size_t>(std::max(0, c.grid.columns));
     }
     total += clusters * static_cast<std::size_t>(std::max(0, c.particle_count));
     if (total > 10'000'000) {
@@ -269,22 +271,25 @@ void check_acoustic(const Scene& s, const EffectPlan& plan, FieldViolations& out
   }
   // The coupled scene samples the melt at every cluster centre.
   if (plan.coupled) {
-    std::vector<Vec3> centres = s.clusters.centres_m;
-    if (centres.empty()) {
-      for (int row = 0; row < s.clusters.grid.rows; ++row) {
-        for (int col = 0; col < s.clusters.grid.columns; ++col) {
-          centres.push_back({s.clusters.grid.first_column_x_m + col * s.clusters.grid.column_spacing_m,
-                             s.clusters.grid.first_row_y_m - row * s.clusters.grid.row_spacing_m, 0.0});
-        }
-      }
-    }
-    for (std::size_t k = 0; k < centres.size(); ++k) {
-      const double r = std::hypot(centres[k].x, centres[k].z), z = centres[k].y;
+    // Computed one at a time, never built: the grid's counts are capped
+    // (plan/scene_caps.cpp) but still up to a million clusters.
+    const auto& g = s.clusters.grid;
+    const bool from_grid = s.clusters.centres_m.empty();
+    const std::size_t count = from_grid ? static_cast<std::size_t>(std::max(0, g.rows)) *
+                                              static_cast<std::size_t>(std::max(0, g.columns))
+                                        : s.clusters.centres_m.size();
+    auto centre = [&](std::size_t k) -> Vec3 {
+      if (!from_grid) return s.clusters.centres_m[k];
+      const auto row = static_cast<double>(k / static_cast<std::size_t>(g.columns));
+      const auto col = static_cast<double>(k % static_cast<std::size_t>(g.columns));
+      return {g.first_column_x_m + col * g.column_spacing_m, g.first_row_y_m - row * g.row_spacing_m, 0.0};
+    };
+    for (std::size_t k = 0; k < count; ++k) {
+      const Vec3 ck = centre(k);
+      const double r = std::hypot(ck.x, ck.z), z = ck.y;
       if (!(r <= c.radius_m && z >= -c.liquid_height_m && z <= 0) || in_sonotrode(r, z)) {
-        out.push_back({s.clusters.centres_m.empty() ? std::string("clusters.grid")
-                                                    : fmt::format("clusters.centres_m[{}]", k),
-                       fmt::format("cluster {} at (x = {}, y = {}, z = {})", k + 1, centres[k].x, centres[k].y,
-                                   centres[k].z),
+        out.push_back({from_grid ? std::string("clusters.grid") : fmt::format("clusters.centres_m[{}]", k),
+                       fmt::format("cluster {} at (x = {}, y = {}, z = {})", k + 1, ck.x, ck.y, ck.z),
                        fmt::format("in the melt: hypot(x, z) <= {}, -{} <= y <= 0, outside the sonotrode",
                                    c.radius_m, c.liquid_height_m),
                        "the acoustic stage gives each cluster the sound at its centre"});
@@ -295,10 +300,6 @@ void check_acoustic(const Scene& s, const EffectPlan& plan, FieldViolations& out
   if (o.peak_valley_cluster < 1) {
     out.push_back({"outputs.peak_valley_cluster", std::to_string(o.peak_valley_cluster), ">= 1",
                    "clusters are numbered from 1"});
-  }
-  if (o.field_snapshot_times_s.size() > 1000) {
-    out.push_back({"outputs.field_snapshot_times_s", fmt::format("{} times", o.field_snapshot_times_s.size()),
-                   "<= 1000", ""});
   }
   for (std::size_t i = 0; i < o.field_snapshot_times_s.size(); ++i) {
     const double t = o.field_snapshot_times_s[i];
@@ -357,7 +358,10 @@ void resolve_defaults(Scene& s) {
 }
 
 FieldViolations validate(const Scene& s) {
-  FieldViolations out;
+  // The caps first, and alone when one fails: the checks below loop over
+  // the repeated fields and grid counts these bound.
+  FieldViolations out = check_scene_caps(s);
+  if (!out.empty()) return out;
 
   if (std::isnan(s.end_time_s)) {
     out.push_back({"end_time_s", "(unset)", "(0, 100]", "the simulated time span is required"});
