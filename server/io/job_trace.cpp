@@ -14,6 +14,15 @@ std::optional<FieldViolation> resolve_job_trace(v1::Scene& scene, const JobResul
   const std::string series = trace.series().empty() ? "cluster_0001/pulse_velocity" : trace.series();
   std::filesystem::path file;
   std::string source;
+  // Capped before any is echoed back in a violation or looked up.
+  for (const auto& [field, value] : {std::pair{"pulse.job_trace.job_id", &trace.job_id()},
+                                     std::pair{"pulse.job_trace.series", &trace.series()},
+                                     std::pair{"pulse.job_trace.result_file", &trace.result_file()}}) {
+    if (value->size() > kMaxTableSourceChars / 2 || !valid_utf8(*value)) {
+      return FieldViolation{field, fmt::format("{} bytes", value->size()),
+                            fmt::format("<= {} characters of UTF-8", kMaxTableSourceChars / 2), ""};
+    }
+  }
   if (!trace.job_id().empty() && !trace.result_file().empty()) {
     return FieldViolation{"pulse.job_trace", "job_id and result_file", "one of them", ""};
   }

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cmath>
 
+#include "plan/scene_caps.hpp"
 #include "plan/validation.hpp"
 
 namespace sonodem::io {
@@ -354,6 +355,15 @@ PreparedScene prepare(const v1::Scene& scene) {
   }
   out.resolved = scene_from_proto(scene);
   out.violations = prepare_scene(out.resolved);
+  // The table's source is the one string the solver's scene does not
+  // carry: capped here as scene_caps caps the others.
+  if (scene.pulse().has_table()) {
+    const std::string& source = scene.pulse().table().source();
+    if (source.size() > kMaxTableSourceChars || !valid_utf8(source)) {
+      out.violations.push_back({"pulse.table.source", fmt::format("{} bytes", source.size()),
+                                fmt::format("<= {} characters of UTF-8", kMaxTableSourceChars), ""});
+    }
+  }
   if (out.violations.empty()) {
     out.validated = scene_to_proto(out.resolved);
     if (scene.pulse().has_table() && !scene.pulse().table().source().empty())

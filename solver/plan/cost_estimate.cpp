@@ -108,8 +108,11 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
       e.bubble_substeps = bubble_cell_steps * per_step * k.bubble_collapse_factor;
       e.bubble_wall_s = e.bubble_substeps * k.bubble_ns_per_substep * 1e-9 / e.threads;
       // Per cell: R, dR/dt, phi and the step size (double-buffered), n0,
-      // the largest Mach number, the cell pressures of the step.
-      e.memory_bytes += static_cast<double>(e.acoustic_cells) * 8.0 * 14.0;
+      // the largest Mach number, the cell pressures of the step, and the
+      // integrator's stages: 22 doubles as measured (peak RSS of a 1e6-cell
+      // run, tests/unit/test_job_limits_measured.cpp; 14 counted by hand
+      // fell 35% short).
+      e.memory_bytes += static_cast<double>(e.acoustic_cells) * 8.0 * 22.0;
       e.notes.push_back("bubble sub-steps are rough: a violent collapse takes thousands per acoustic step, a quiet "
                         "cell one");
     }

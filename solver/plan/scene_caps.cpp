@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <set>
 #include <string_view>
 
@@ -18,6 +19,9 @@ void cap_size(FieldViolations& out, const std::string& field, std::size_t size, 
 
 void cap_chars(FieldViolations& out, const std::string& field, const std::string& value, std::size_t cap) {
   cap_size(out, field, value.size(), cap, "characters");
+  if (value.size() <= cap && !valid_utf8(value)) {
+    out.push_back({field, "(not UTF-8)", "UTF-8 text", "a scene's strings must be well-formed UTF-8"});
+  }
 }
 
 void cap_table(FieldViolations& out, const std::string& field, std::size_t times, std::size_t values,
@@ -27,6 +31,40 @@ void cap_table(FieldViolations& out, const std::string& field, std::size_t times
 }
 
 }  // namespace
+
+bool valid_utf8(const std::string& text) {
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const auto* end = p + text.size();
+  while (p < end) {
+    const unsigned char c = *p;
+    int more = 0;
+    std::uint32_t cp = 0;
+    if (c < 0x80) {
+      ++p;
+      continue;
+    } else if ((c & 0xe0) == 0xc0) {
+      more = 1;
+      cp = c & 0x1f;
+    } else if ((c & 0xf0) == 0xe0) {
+      more = 2;
+      cp = c & 0x0f;
+    } else if ((c & 0xf8) == 0xf0) {
+      more = 3;
+      cp = c & 0x07;
+    } else {
+      return false;
+    }
+    if (end - p <= more) return false;
+    for (int k = 1; k <= more; ++k) {
+      if ((p[k] & 0xc0) != 0x80) return false;
+      cp = (cp << 6) | (p[k] & 0x3f);
+    }
+    static constexpr std::uint32_t kMinimum[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < kMinimum[more] || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return false;
+    p += more + 1;
+  }
+  return true;
+}
 
 bool valid_probe_name(const std::string& name) {
   if (name.empty() || name.size() > kMaxProbeNameChars) return false;

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 
 #include "scene/field_violation.hpp"
 #include "scene/scene.hpp"
@@ -28,6 +29,9 @@ inline constexpr int kMaxGridRowsOrColumns = 1000;
 // Points of one table (drive.table, pulse.table; an imported job_trace
 // becomes a pulse table): 1e5 points are 1.6 MB in the stored scene.
 inline constexpr std::size_t kMaxTablePoints = 100000;
+// pulse.table.source (the proto's: "job id:series" of an imported trace),
+// and job_trace's job_id and series.
+inline constexpr std::size_t kMaxTableSourceChars = 1024;
 inline constexpr std::size_t kMaxSnapshotTimes = 1000;       // outputs.snapshot_times_s
 inline constexpr std::size_t kMaxFieldSnapshotTimes = 1000;  // outputs.field_snapshot_times_s
 
@@ -41,5 +45,12 @@ FieldViolations check_scene_caps(const Scene& scene);
 // and no two probes may end up with the same group (checked by
 // check_scene_caps, which also reports a name that clashes with a default).
 bool valid_probe_name(const std::string& name);
+
+// Whether `text` is well-formed UTF-8 (no overlong forms, surrogates or
+// code points past U+10FFFF). Every string of a scene must be: a scene file
+// may hold any bytes, but the canonical scene is a protobuf message whose
+// strings a peer refuses to parse otherwise (found by tests/unit/
+// test_scene_fuzz.cpp).
+bool valid_utf8(const std::string& text);
 
 }  // namespace sonodem

@@ -322,7 +322,9 @@ void check_acoustic_time_step(const Scene& s, const EffectPlan& plan, FieldViola
                                s.numerics.acoustic.time_scheme, s.numerics.acoustic.spatial_order, limit)});
   }
   const double steps = s.end_time_s / (std::isnan(dt) ? s.numerics.acoustic.courant_fraction * limit : dt);
-  if (std::isfinite(steps) && steps > 1e9) {
+  // !(<=) refuses an infinite count too: a courant_fraction of 1e-320 makes
+  // the step underflow to 0 (found by tests/unit/test_scene_fuzz.cpp).
+  if (!(steps <= 1e9)) {
     out.push_back({"end_time_s", text(s.end_time_s), "at most 1e9 acoustic steps", "the run would never finish"});
   }
 }

@@ -162,6 +162,30 @@ TEST(AdmissionCaps, EveryRepeatedFieldAndStringHasACapNamedInTheRefusal) {
   EXPECT_EQ(v[0].valid_range, "<= 100000 points");
 }
 
+// Found by the fuzzer (tests/unit/test_scene_fuzz.cpp): a scene file's
+// strings may hold any bytes, but the canonical scene's proto strings must
+// be UTF-8 or a peer cannot parse the reply.
+TEST(AdmissionCaps, StringsMustBeUtf8) {
+  Scene s = crucible_scene();
+  s.name = "bad\xff";
+  expect_only(prepared(s), "name", "UTF-8 text");
+  s.name = "\xc0\xaf";  // an overlong '/'
+  expect_only(prepared(s), "name", "UTF-8 text");
+  s.name = "\xed\xa0\x80";  // a surrogate
+  expect_only(prepared(s), "name", "UTF-8 text");
+  s.name = "Schall im Tiegel \xc3\xa4 \xe2\x82\xac \xf0\x9f\x94\x8a";
+  EXPECT_TRUE(prepared(s).empty()) << describe(prepared(s));
+}
+
+// Found by the fuzzer: a denormal courant_fraction passed (0, 1], the step
+// underflowed to 0 s, and the step count (infinite) slipped past the
+// "at most 1e9 steps" check into an int64 overflow in the estimate.
+TEST(AdmissionCaps, ACourantFractionThatUnderflowsTheStepIsRefused) {
+  Scene s = crucible_scene();
+  s.numerics.acoustic.courant_fraction = 1e-320;
+  expect_only(prepared(s), "end_time_s", "at most 1e9 acoustic steps");
+}
+
 JobLimits limits(double memory_gib, double hours, double output_gib) {
   return {{memory_gib * 1073741824.0, "--max-job-memory-gib"},
           {hours * 3600.0, "--max-job-hours"},

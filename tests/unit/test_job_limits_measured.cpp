@@ -61,8 +61,10 @@ double estimate_of(const v1::Scene& scene, double CostEstimate::*what) {
   return estimate_cost(prepared.resolved).*what;
 }
 
-// 600 x 1750 cells (1e-4 m) for 10 acoustic steps: ~180 MB of state.
-TEST(MeasuredCost, PeakMemoryOfARunIsWithinAFactorOfTwoOfTheEstimate) {
+// 600 x 1750 cells (1e-4 m) for 12 acoustic steps: ~250 MB of state
+// (measured 245 MB when the bubbles' share was calibrated; the fields
+// alone, without bubbles, 55 MB against 67 MB estimated).
+TEST(MeasuredCost, PeakMemoryOfARunIsWithinAFactorOfOnePointFiveOfTheEstimate) {
   test_support::TempDir dir;
   const v1::Scene scene = acoustic_scene(1e-4, 1.2e-7);
   const double estimate = estimate_of(scene, &CostEstimate::memory_bytes);
@@ -72,12 +74,13 @@ TEST(MeasuredCost, PeakMemoryOfARunIsWithinAFactorOfTwoOfTheEstimate) {
   RecordProperty("estimate_bytes", std::to_string(estimate));
   RecordProperty("measured_growth_bytes", std::to_string(growth));
   EXPECT_GT(estimate, 1e8);
-  EXPECT_GT(growth, estimate / 2) << "estimate " << estimate << " B, measured " << growth << " B";
-  EXPECT_LT(growth, estimate * 2) << "estimate " << estimate << " B, measured " << growth << " B";
+  EXPECT_GT(growth, estimate / 1.5) << "estimate " << estimate << " B, measured " << growth << " B";
+  EXPECT_LT(growth, estimate * 1.5) << "estimate " << estimate << " B, measured " << growth << " B";
 }
 
 // 120 x 350 cells (5e-4 m) with 20 field snapshots (pressure, radius, void
-// fraction) and 3 probes: ~20 MB of data.
+// fraction) and 3 probes: ~20 MB of data (measured 21.95 MB against 21.54
+// MB estimated; the rest is the file's metadata).
 TEST(MeasuredCost, ResultFileBytesAreWithinTwentyPercentOfTheEstimate) {
   test_support::TempDir dir;
   v1::Scene scene = acoustic_scene(5e-4, 2e-6);

@@ -36,7 +36,7 @@ namespace {
 
 namespace pb = google::protobuf;
 
-constexpr int kIterations = 3000;
+constexpr int kIterations = 10000;
 constexpr std::uint64_t kSeed = 20261217;
 
 std::vector<std::string> corpus() {
@@ -229,9 +229,15 @@ std::string check_accepted(const io::PreparedScene& prepared) {
   }
   const CostEstimate e = estimate_cost(s);
   if (!(e.memory_bytes >= 0) || !(e.output_bytes >= 0) || !(e.total_wall_s >= 0)) {
-    return "estimate not a non-negative number";
+    return "estimate not a non-negative number: memory " + std::to_string(e.memory_bytes) + " B, output " +
+           std::to_string(e.output_bytes) + " B, wall " + std::to_string(e.total_wall_s) + " s\n" +
+           describe_cost(e) + "\n" + io::scene_to_json(prepared.validated);
   }
   (void)check_job_limits(e, JobLimits{});
+  // The canonical scene goes over the wire and into the store: it must
+  // parse back (a proto3 parse refuses strings that are not UTF-8).
+  v1::Scene wire;
+  if (!wire.ParseFromString(prepared.validated.SerializeAsString())) return "its canonical form does not parse back";
   const io::PreparedScene again = io::prepare(prepared.validated);
   if (!again.violations.empty()) return "its canonical form is refused: " + io::describe(again.violations);
   if (again.canonical_json != prepared.canonical_json) return "its canonical form changes when admitted again";
