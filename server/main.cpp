@@ -15,6 +15,7 @@
 
 #include <csignal>
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <thread>
 
@@ -47,7 +48,9 @@ sonodem::JobLimits machine_job_limits(const ServerOptions& opt) {
   const double physical = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
   std::error_code ec;
   const auto space = std::filesystem::space(opt.data_dir, ec);
-  const double free_disk = ec ? 0.0 : static_cast<double>(space.available);
+  // Unknown free space (an odd file system): no default output cap, rather
+  // than one that refuses everything.
+  const double free_disk = ec ? std::numeric_limits<double>::infinity() : static_cast<double>(space.available);
   constexpr double kGiB = 1073741824.0;
   limits.memory_bytes = {opt.max_job_memory_gib > 0 ? opt.max_job_memory_gib * kGiB : 0.8 * physical / opt.workers,
                          "--max-job-memory-gib"};
@@ -146,6 +149,9 @@ int main(int argc, char** argv) {
     }
     manager.start();
     server->GetHealthCheckService()->SetServingStatus(true);
+    fmt::print(stderr, "sonodem-server: per-job limits: {:.3g} GiB memory, {:.3g} h, {:.3g} GiB output\n",
+               mo.job_limits.memory_bytes.value / 1073741824.0, mo.job_limits.wall_s.value / 3600.0,
+               mo.job_limits.output_bytes.value / 1073741824.0);
     fmt::print("sonodem-server: listening on port {} (data dir {}, {} workers)\n", port, opt.data_dir,
                opt.workers);
     std::fflush(stdout);
