@@ -114,6 +114,33 @@ TEST(Admission, ScenesOverThePerJobLimitsAreRefusedNamingTheOption) {
   EXPECT_EQ(listed_jobs(*stub), 0);
 }
 
+// A sweep is judged child by child: one child over a limit refuses the
+// whole sweep, and neither the parent nor any child is stored.
+TEST(Admission, ASweepWithOneChildOverALimitIsRefusedWhole) {
+  ServerProcess server({"--max-job-memory-gib", "1"});
+  auto stub = server.stub();
+  v1::Scene crucible = paper();
+  crucible.mutable_effects()->set_dem("off");
+  crucible.clear_clusters();
+  crucible.mutable_outputs()->clear_snapshot_times_s();
+  crucible.mutable_outputs()->clear_field_snapshot_times_s();
+  crucible.set_end_time_s(1e-6);
+  v1::SubmitJobRequest request;
+  *request.mutable_scene() = crucible;
+  auto* p = request.mutable_sweep()->add_parameters();
+  p->set_field("numerics.acoustic.grid_spacing_m");
+  p->add_values(1e-3);    // 10300 cells: small
+  p->add_values(5e-5);    // 4.2e6 cells with bubbles: ~0.9 GB
+  p->add_values(2.5e-5);  // 1.7e7 cells: ~3.5 GB, over 1 GiB
+  v1::SubmitJobResponse response;
+  auto ctx = context_with_deadline();
+  const grpc::Status status = stub->SubmitJob(ctx.get(), request, &response);
+  ASSERT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << status.error_message();
+  EXPECT_NE(status.error_message().find("sweep child 3"), std::string::npos) << status.error_message();
+  EXPECT_NE(status.error_message().find("--max-job-memory-gib"), std::string::npos) << status.error_message();
+  EXPECT_EQ(listed_jobs(*stub), 0);
+}
+
 TEST(Admission, ProbeNamesWithSlashesOrDuplicatesAndHugeFieldsAreRefused) {
   ServerProcess server;
   auto stub = server.stub();
