@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <limits>
 #include <cstdio>
 #include <new>
 #include <string>
@@ -89,7 +90,10 @@ int run_job_process() {
       if (!job.acoustic_cache_dir().empty()) {
         cache = std::make_unique<AcousticCacheDirectory>(job.acoustic_cache_dir(), job.acoustic_cache_bytes());
       }
-      outcome = execute_job(prepared, job.result_file(), control, cache.get());
+      const JobLimit output_limit{job.output_limit_bytes() > 0 ? job.output_limit_bytes()
+                                                               : std::numeric_limits<double>::infinity(),
+                                  "--max-job-output-gib"};
+      outcome = execute_job(prepared, job.result_file(), control, cache.get(), output_limit);
     }
   } catch (const std::bad_alloc&) {
     outcome = JobOutcome::failed("out of memory");

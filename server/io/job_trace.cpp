@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "io/hdf5_result_reader.hpp"
+#include "plan/scene_caps.hpp"
 
 namespace sonodem::io {
 
@@ -13,6 +14,15 @@ std::optional<FieldViolation> resolve_job_trace(v1::Scene& scene, const JobResul
   const std::string series = trace.series().empty() ? "cluster_0001/pulse_velocity" : trace.series();
   std::filesystem::path file;
   std::string source;
+  // Capped before any is echoed back in a violation or looked up.
+  for (const auto& [field, value] : {std::pair{"pulse.job_trace.job_id", &trace.job_id()},
+                                     std::pair{"pulse.job_trace.series", &trace.series()},
+                                     std::pair{"pulse.job_trace.result_file", &trace.result_file()}}) {
+    if (value->size() > kMaxTableSourceChars / 2 || !valid_utf8(*value)) {
+      return FieldViolation{field, fmt::format("{} bytes", value->size()),
+                            fmt::format("<= {} characters of UTF-8", kMaxTableSourceChars / 2), ""};
+    }
+  }
   if (!trace.job_id().empty() && !trace.result_file().empty()) {
     return FieldViolation{"pulse.job_trace", "job_id and result_file", "one of them", ""};
   }
@@ -42,6 +52,16 @@ std::optional<FieldViolation> resolve_job_trace(v1::Scene& scene, const JobResul
     // A job's file is named without the server's data directory; a
     // result_file (`sonodem run`) as the user gave it.
     Hdf5ResultReader reader(file, trace.job_id().empty() ? file.string() : file.filename().string());
+    // The length first, from one sample: a long series is refused before
+    // it is read (a 5e6-sample trace cost 15 s and 390 MiB, then became a
+    // 181 MB scene).
+    const std::uint64_t total = reader.read_series(series, 0, 1).total_samples;
+    if (total > kMaxTablePoints) {
+      return FieldViolation{"pulse.job_trace.series", series, fmt::format("at most {} samples", kMaxTablePoints),
+                            fmt::format("it has {}; the trace becomes pulse.table, capped at {} points "
+                                        "(admission cap, solver/plan/scene_caps.hpp)",
+                                        total, kMaxTablePoints)};
+    }
     data = reader.read_series(series);
   } catch (const std::exception& e) {
     return FieldViolation{"pulse.job_trace.series", series, fmt::format("a series of {}", source), e.what()};

@@ -84,6 +84,7 @@ io::JobOutcome ChildProcessExecutor::run(const JobLaunch& job, RunControl& contr
     request.set_acoustic_cache_bytes(acoustic_cache_bytes_);
   }
   request.set_memory_limit_bytes(limits_.memory_bytes);
+  if (std::isfinite(job.output_limit.value)) request.set_output_limit_bytes(job.output_limit.value);
   const std::string request_bytes = request.SerializeAsString();
 
   Fd job_read, job_write, message_read, message_write;

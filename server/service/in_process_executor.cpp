@@ -10,7 +10,7 @@ io::JobOutcome InProcessExecutor::run(const JobLaunch& job, RunControl& control)
     if (!prepared.violations.empty()) {
       return io::JobOutcome::failed("the job's scene is not a runnable scene: " + io::describe(prepared.violations));
     }
-    return io::execute_job(prepared, job.result_file, control, acoustic_cache_);
+    return io::execute_job(prepared, job.result_file, control, acoustic_cache_, job.output_limit);
   } catch (const std::exception& e) {
     return io::JobOutcome::failed(e.what());
   }

@@ -23,6 +23,9 @@ struct JobLaunch {
   std::string job_id;
   const v1::Scene* scene = nullptr;  // the stored canonical scene (validated at admission)
   std::filesystem::path result_file;
+  // The result file's cap while the job writes (--max-job-output-gib);
+  // infinite: none.
+  JobLimit output_limit;
 };
 
 class JobExecutor {

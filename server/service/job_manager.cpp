@@ -126,6 +126,16 @@ void JobManager::check_request_id(const std::string& request_id) {
   }
 }
 
+// Admission's per-job limits (ManagerOptions::job_limits), before anything
+// is stored: a job the server could never hold is refused, not queued.
+void JobManager::check_job_limits_or_throw(const CostEstimate& estimate, const std::string& what) const {
+  const FieldViolations over = check_job_limits(estimate, options_.job_limits);
+  if (over.empty()) return;
+  throw ServiceError(ErrorCode::kResourceExhausted,
+                     fmt::format("{}the job is over this server's per-job limits:\n{}", what, io::describe(over)),
+                     over);
+}
+
 // Per-user quota of queued jobs (sweep parents occupy no place of their
 // own: their children do). Checked before an insert; like the global
 // --max-queue, two submits at once may both pass (the store takes each
@@ -176,10 +186,11 @@ v1::SubmitJobResponse JobManager::submit(const Caller& caller, const v1::SubmitJ
                                    io::describe(prepared.violations)),
                        prepared.violations);
   }
+  const CostEstimate estimate = estimate_cost(prepared.resolved, options_.threads_per_job);
+  check_job_limits_or_throw(estimate, "");
   v1::SubmitJobResponse response;
   *response.mutable_validated_scene() = prepared.validated;
-  *response.mutable_cost_estimate() =
-      io::to_proto(estimate_cost(prepared.resolved, options_.threads_per_job), expected_errors(prepared.resolved));
+  *response.mutable_cost_estimate() = io::to_proto(estimate, expected_errors(prepared.resolved));
   if (request.validate_only()) return response;
 
   check_request_id(request.request_id());
@@ -232,10 +243,11 @@ v1::SubmitJobResponse JobManager::submit_sweep(const Caller& caller, const v1::S
   const std::string parent_json = io::scene_to_json(parent_scene, /*pretty=*/false);
   v1::SubmitJobResponse response;
   *response.mutable_validated_scene() = parent_scene;
-  for (const auto& child : plan.children) {
-    io::accumulate(*response.mutable_cost_estimate(),
-                   io::to_proto(estimate_cost(child.prepared.resolved, options_.threads_per_job),
-                                expected_errors(child.prepared.resolved)));
+  for (std::size_t i = 0; i < plan.children.size(); ++i) {
+    const auto& child = plan.children[i];
+    const CostEstimate estimate = estimate_cost(child.prepared.resolved, options_.threads_per_job);
+    check_job_limits_or_throw(estimate, fmt::format("sweep child {}: ", i + 1));
+    io::accumulate(*response.mutable_cost_estimate(), io::to_proto(estimate, expected_errors(child.prepared.resolved)));
   }
   if (request.validate_only()) return response;
 
@@ -558,7 +570,9 @@ void JobManager::run_job(const store::JobRecord& record) {
       return io::JobOutcome::failed(fmt::format("the stored scene of {} is not a runnable scene: {}", id,
                                                 io::describe(prepared.violations)));
     }
-    return executor_->run({id, stored.scene.get(), options_.data_dir / record.result_file}, *control);
+    return executor_->run({id, stored.scene.get(), options_.data_dir / record.result_file,
+                           options_.job_limits.output_bytes},
+                          *control);
   }();
 
   store::TransitionFields end;
