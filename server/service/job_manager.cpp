@@ -536,6 +536,15 @@ void JobManager::run_job(const store::JobRecord& record) {
     live.job = to_job(record, false);  // locks mutex_ itself
     live.control = control;
     std::lock_guard lock(mutex_);
+    // A drain that began between the claim and here saw no live job to
+    // stop, and maybe nothing running to wait for: without this the job
+    // would run to its end while the drain joins this worker (a SIGTERM
+    // just after a claim then took as long as the job). It is stopped at
+    // once and re-queued, like every job a drain stops.
+    if (draining_) {
+      live.stopped_for_drain = true;
+      control->request_stop();
+    }
     live_[id] = std::move(live);
   }
   // A cancel between the claim and the line above (a sweep's cancel, say)
