@@ -106,7 +106,8 @@ io::JobOutcome ChildProcessExecutor::run(const JobLaunch& job, RunControl& contr
   std::string arg0 = exe, arg1 = "__run-job";
   char* argv[] = {arg0.data(), arg1.data(), nullptr};
   rlimit memory{}, cpu{};
-  memory.rlim_cur = memory.rlim_max = limits_.memory_bytes > 0 ? limits_.memory_bytes : RLIM_INFINITY;
+  memory.rlim_cur = memory.rlim_max =
+      limits_.memory_bytes > 0 ? limits_.memory_bytes + kAddressSpaceAllowanceBytes : RLIM_INFINITY;
   // The soft limit sends SIGXCPU (reported); the hard limit a second later
   // kills a job that ignores it.
   const auto cpu_s = static_cast<rlim_t>(std::ceil(limits_.cpu_seconds));

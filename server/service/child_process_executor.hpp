@@ -4,9 +4,10 @@
 //
 // Limits, set with setrlimit between fork and exec, so the kernel enforces
 // them whatever the job does:
-// - memory: RLIMIT_AS (address space). An allocation over it fails, the job
-//   reports "exceeded its memory limit of N GiB"; a process killed outright
-//   (the kernel's OOM killer) is reported as such.
+// - memory: RLIMIT_AS (address space: the limit plus an allowance for the
+//   executable itself). An allocation over it fails, the job reports
+//   "exceeded its memory limit of N GiB"; a process killed outright (the
+//   kernel's OOM killer) is reported as such.
 // - wall time: watched here; past it the job is stopped like a cancel and
 //   FAILS "exceeded its wall-time limit" (its partial results kept).
 // - CPU time: RLIMIT_CPU, the wall-time limit times the job's threads, a
@@ -42,6 +43,13 @@ struct ChildProcessLimits {
 class ChildProcessExecutor final : public JobExecutor {
  public:
   static constexpr std::chrono::seconds kKillAfter{10};
+  // The memory limit is what the job's data may use, the quantity
+  // admission's estimate predicts (resident memory); the address-space
+  // limit adds this for the process's own code, libraries and thread
+  // stacks (63 MB of address space measured for a single-bubble job with
+  // 3 threads), so a job admitted just under its limit is not failed by
+  // what the executable maps.
+  static constexpr std::uint64_t kAddressSpaceAllowanceBytes = std::uint64_t{256} << 20;
 
   // acoustic_cache_dir empty: no acoustic-stage reuse.
   ChildProcessExecutor(std::filesystem::path executable, ChildProcessLimits limits, int threads_per_job,

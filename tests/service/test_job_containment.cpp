@@ -79,12 +79,12 @@ TEST(JobContainment, AJobOverItsMemoryLimitFailsAloneWithTheReason) {
   const auto ids = queue_under_defaults(data_dir, {long_running_scene(), memory_hungry_scene(),
                                                    single_bubble_scene(1e-5)});
   {
-    ServerProcess server(data_dir, {"--workers", "2", "--max-job-memory-gib", "0.5"});
+    ServerProcess server(data_dir, {"--workers", "2", "--max-job-memory-gib", "0.25"});
     auto stub = server.stub();
     const v1::Job hungry = wait_for_job(*stub, ids[1], [](const v1::Job& j) { return is_terminal(j.state()); });
     const v1::Job small = wait_for_job(*stub, ids[2], [](const v1::Job& j) { return is_terminal(j.state()); });
     EXPECT_EQ(hungry.state(), v1::FAILED);
-    EXPECT_NE(hungry.error().message().find("exceeded its memory limit of 0.5 GiB"), std::string::npos)
+    EXPECT_NE(hungry.error().message().find("exceeded its memory limit of 0.25 GiB"), std::string::npos)
         << hungry.error().message();
     EXPECT_EQ(hungry.error().code(), 8);  // RESOURCE_EXHAUSTED: a limit, not a fault
     // The jobs beside it ran on: the small one to its end, with nothing
