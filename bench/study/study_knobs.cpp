@@ -686,6 +686,7 @@ double hertz_contact_time(const dem::PairProperties& p, double v) {
 struct ImpactResult {
   double contact_time_s = kNaN;
   double restitution = kNaN;
+  double final_gap_m = kNaN;  // surface gap at t_end (an adhesive pair that stuck: about zero)
   std::int64_t steps = 0;
 };
 
@@ -722,6 +723,47 @@ ImpactResult head_on_impact(double v, double dt, const dem::Material& m, double 
   out.steps = sys.step_count();
   if (t_in >= 0 && t_out >= 0) out.contact_time_s = t_out - t_in;
   out.restitution = (sys.particles().velocity_m_s[1] - sys.particles().velocity_m_s[0]).x() / v;
+  out.final_gap_m = gap_now();
+  return out;
+}
+
+// The capture speed a DEM step gives a JKR pair: the impact speed below
+// which the pair sticks. Scanned on a 0.5% grid from 0.6 to 1.6 times the
+// analytic V_c (the first speed that rebounds, and how many speeds above it
+// stick again: a step too coarse captures and releases out of order), then
+// bisected between the last sticking and the first rebounding speed to
+// 1e-5 V_c. A pair has rebounded when, at 40 contact times, its gap is
+// beyond the reach of the JKR neck (the break separation, twice over).
+struct CaptureSpeed {
+  double speed_m_s = kNaN;
+  int sticking_above = 0;  // grid speeds above the first rebound that stuck: non-monotonic capture
+  std::int64_t steps = 0;
+};
+
+CaptureSpeed jkr_capture_speed(double dt, const dem::Material& m, double v_capture) {
+  const dem::PairProperties pair = paper_pair(m);
+  const double neck_reach = 2 * std::abs(pair.jkr_break_overlap_m);
+  CaptureSpeed out;
+  auto rebounds = [&](double v) {
+    const double t_end = 40 * hertz_contact_time(pair, v);
+    const ImpactResult r = head_on_impact<dem::JkrNormal>(v, dt, m, -2 * pair.jkr_break_overlap_m, t_end, false);
+    out.steps += r.steps;
+    return r.final_gap_m > neck_reach;
+  };
+  double first_rebound = kNaN;
+  for (int i = 0; i <= 200; ++i) {
+    const double v = (0.6 + 0.005 * i) * v_capture;
+    const bool up = rebounds(v);
+    if (up && std::isnan(first_rebound)) first_rebound = v;
+    if (!up && !std::isnan(first_rebound)) ++out.sticking_above;
+  }
+  if (std::isnan(first_rebound) || first_rebound <= 0.6 * v_capture) return out;  // no capture edge on the grid
+  double lo = first_rebound - 0.005 * v_capture, hi = first_rebound;
+  while (hi - lo > 1e-5 * v_capture) {
+    const double mid = 0.5 * (lo + hi);
+    (rebounds(mid) ? hi : lo) = mid;
+  }
+  out.speed_m_s = 0.5 * (lo + hi);
   return out;
 }
 
@@ -856,6 +898,40 @@ KnobResult knob_dem_time_step(const StudyOptions& o) {
     const double order = log_slope(geometric, e3);
     close_ladder(k.rows, first, order);
     k.findings.push_back(fmt::format("{}: observed order {:.2f}", name, order));
+  }
+  {
+    // Issue 12: at coarse steps a gamma = 2.0 pair has no clean capture
+    // speed (rebounds below it, restitution not monotonic in speed). The
+    // capture speed is what decides whether two particles of a broken
+    // cluster stick again, so it is a physics outcome of the step.
+    const std::string name = "JKR pair (gamma 2.0) head on: capture speed";
+    const dem::Material m = paper_material(2.0);
+    const dem::PairProperties pair = paper_pair(m);
+    const double loss = analysis::jkr_loop_energy_j(2.0, pair.effective_radius_m, pair.effective_modulus_pa);
+    const double v_capture = analysis::adhesive_capture_speed_m_s(loss, pair.effective_mass_kg);
+    const std::vector<double> capture_fractions =
+        o.quick ? std::vector<double>{0.4, 0.2, 0.1} : std::vector<double>{0.4, 0.2, 0.1, 0.05, 0.02};
+    const std::size_t first = k.rows.size();
+    std::string summary;
+    for (double fraction : capture_fractions) {
+      const auto [res, wall] = timed(o, [&] { return jkr_capture_speed(fraction * t_r, m, v_capture); });
+      summary += fmt::format("{}{:g}: {:+.2e}{}", summary.empty() ? "" : ", ", fraction,
+                             res.speed_m_s / v_capture - 1,
+                             res.sticking_above > 0 ? fmt::format(" (not monotonic: {})", res.sticking_above) : "");
+      const double e = std::isnan(res.speed_m_s) ? kInf : std::abs(res.speed_m_s / v_capture - 1);
+      std::string note = std::isnan(res.speed_m_s)
+                             ? "no capture edge between 0.6 and 1.6 V_c"
+                             : fmt::format("V_c,DEM = {:.6g} m/s", res.speed_m_s);
+      if (res.sticking_above > 0) {
+        note += fmt::format("; {} speed(s) above the first rebound stick again (capture not monotonic)",
+                            res.sticking_above);
+      }
+      note += fmt::format(", {} steps", res.steps);
+      add_row(name, fraction, e, wall, "|V_c,DEM / V_c - 1|",
+              fmt::format("Thornton-Ning energy balance: V_c = sqrt(2 W_JKR / m*) = {:.6g} m/s", v_capture), note);
+    }
+    close_ladder(k.rows, first, kNaN);
+    k.findings.push_back(fmt::format("{}: V_c,DEM / V_c - 1 by step (of T_R): {}", name, summary));
   }
   for (const ClusterCase& cs : cluster_cases()) {
     std::vector<ClusterResult> results;
