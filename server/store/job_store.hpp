@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <optional>
 #include <stdexcept>
@@ -40,7 +41,25 @@ bool is_terminal(JobState state);
 
 class StoreError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  // What the failure says about the storage, so callers can answer "disk
+  // full" or "store unavailable" instead of a bare internal error.
+  enum class Kind {
+    kOther,        // a logic or consistency error of this code or its input
+    kDiskFull,     // SQLITE_FULL, or an I/O error with errno ENOSPC
+    kUnwritable,   // read-only file or directory, I/O error, cannot open
+    kDamaged,      // SQLITE_CORRUPT / SQLITE_NOTADB: the file is not a sound database
+    kBusy,         // another connection held the lock past the busy timeout
+  };
+  explicit StoreError(const std::string& message, Kind kind = Kind::kOther)
+      : std::runtime_error(message), kind_(kind) {}
+  Kind kind() const { return kind_; }
+  // The storage itself failed (not a logic error): health should know.
+  bool storage_failure() const {
+    return kind_ == Kind::kDiskFull || kind_ == Kind::kUnwritable || kind_ == Kind::kDamaged;
+  }
+
+ private:
+  Kind kind_;
 };
 
 struct JobRecord {
@@ -126,6 +145,32 @@ class JobStore {
   int schema_version();
   std::string journal_mode();  // "wal"
 
+  // PRAGMA quick_check: "ok", or the problems it found (one a line). Throws
+  // StoreError when the check itself cannot run.
+  std::string quick_check();
+
+  // Ids never come back, even after jobs.sqlite was deleted and created
+  // again: the next insert gets a seq above `floor` (the caller's stored
+  // high-water mark, or the highest id among the result files). Lowers
+  // nothing. Writes sqlite_sequence (AUTOINCREMENT's own table), no schema
+  // change.
+  void raise_id_floor(std::int64_t floor);
+  std::int64_t highest_seq();  // the highest seq ever handed out (0: none)
+  // Called inside every insert's transaction, before its commit, with the
+  // highest seq it allocated; a throw rolls the insert back. The manager
+  // records its high-water mark here, so no id is used before it is
+  // recorded outside the database.
+  void set_id_reservation(std::function<void(std::int64_t)> reserve);
+
+  // Told about the store's writes: "" after a transaction that changed rows
+  // committed, the reason after one failed because of the storage (disk
+  // full, read-only, I/O error, damaged file). Called with the store's lock
+  // held: must not call back into the store.
+  void set_write_listener(std::function<void(const std::string&)> listener);
+  // One small write that changes nothing (user_version rewritten with its
+  // own value), to learn whether writes work again; throws StoreError.
+  void probe_write();
+
   // Inserts a QUEUED job (revision 1, result_file "<id>.h5"). If request_id
   // is non-empty and already used, inserts nothing and returns that job
   // with inserted = false (the caller compares scenes).
@@ -186,9 +231,14 @@ class JobStore {
   // and raises its revision (a child changed); inside the caller's
   // transaction, with mutex_ held. An ended parent is left alone.
   void refresh_parent_locked(const std::string& parent_id);
+  // Runs a write with mutex_ held and tells write_listener_ how it went.
+  template <class Body>
+  auto write_op(Body&& body);
 
   std::mutex mutex_;
   sqlite3* db_ = nullptr;
+  std::function<void(std::int64_t)> reserve_ids_;
+  std::function<void(const std::string&)> write_listener_;
 };
 
 }  // namespace sonodem::store
