@@ -29,6 +29,7 @@ struct ServerOptions {
   int max_attempts = 3;
   double drain_timeout_s = 30.0;
   double acoustic_cache_gib = 4.0;
+  double min_free_disk_gib = 1.0;
   std::string port_file;
 };
 
@@ -63,6 +64,11 @@ int main(int argc, char** argv) {
                  "disk budget of the reused acoustic-stage records in DATA_DIR/acoustic-cache (0: no reuse)")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
+  app.add_option("--min-free-disk-gib", opt.min_free_disk_gib,
+                 "free space the data dir must have for a job to start or a submit to be taken "
+                 "(below it: RESOURCE_EXHAUSTED, health NOT_SERVING; 0: no check)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
   app.add_option("--port-file", opt.port_file, "write the bound port here once listening");
   try {
     app.parse(argc, argv);
@@ -79,12 +85,16 @@ int main(int argc, char** argv) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   try {
+    // Declared before the manager so it outlives it: the manager's workers
+    // report health to it until the manager is destroyed.
+    std::unique_ptr<grpc::Server> server;
     sonodem::service::ManagerOptions mo;
     mo.data_dir = opt.data_dir;
     mo.workers = opt.workers;
     mo.max_queued = opt.max_queue;
     mo.max_attempts = opt.max_attempts;
     mo.acoustic_cache_bytes = static_cast<std::uintmax_t>(opt.acoustic_cache_gib * 1073741824.0);
+    mo.min_free_disk_bytes = static_cast<std::uintmax_t>(opt.min_free_disk_gib * 1073741824.0);
     mo.threads_per_job = opt.threads_per_job > 0
                              ? opt.threads_per_job
                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / opt.workers);
@@ -99,13 +109,21 @@ int main(int argc, char** argv) {
     builder.RegisterService(&service);
     builder.SetMaxSendMessageSize(64 << 20);
     builder.SetMaxReceiveMessageSize(64 << 20);
-    std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+    server = builder.BuildAndStart();
     if (!server || port == 0) {
       fmt::print(stderr, "sonodem-server: cannot listen on {}\n", opt.listen);
       return 1;
     }
+    server->GetHealthCheckService()->SetServingStatus(false);  // until the manager says
     manager.start();
-    server->GetHealthCheckService()->SetServingStatus(true);
+    // Health follows the store and the disk (service/store_health.hpp):
+    // NOT_SERVING, with the reason in the log, while jobs cannot be taken.
+    // Set after start() so a store that fails its check is never reported
+    // SERVING, not even for a moment.
+    manager.set_health_listener([&server](bool serving, const std::string& reason) {
+      server->GetHealthCheckService()->SetServingStatus(serving);
+      if (!serving) fmt::print(stderr, "sonodem-server: health NOT_SERVING: {}\n", reason);
+    });
     fmt::print("sonodem-server: listening on port {} (data dir {}, {} workers)\n", port, opt.data_dir,
                opt.workers);
     std::fflush(stdout);
@@ -119,7 +137,9 @@ int main(int argc, char** argv) {
     int received = 0;
     sigwait(&signals, &received);
     fmt::print(stderr, "sonodem-server: {} received, draining\n", received == SIGTERM ? "SIGTERM" : "SIGINT");
-    server->GetHealthCheckService()->SetServingStatus(false);
+    manager.set_health_listener([&server](bool, const std::string&) {
+      server->GetHealthCheckService()->SetServingStatus(false);
+    });
     manager.drain(std::chrono::milliseconds(static_cast<long>(opt.drain_timeout_s * 1000)));
     service.stop_streams();
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));

@@ -4,8 +4,11 @@
 #include <google/protobuf/util/time_util.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
+#include <cstring>
 
+#include "io/attempt_file.hpp"
 #include "io/cost_estimate_codec.hpp"
 #include "io/job_execution.hpp"
 #include "io/job_trace.hpp"
@@ -13,6 +16,7 @@
 #include "io/sweep.hpp"
 #include "plan/cost_estimate.hpp"
 #include "plan/expected_error.hpp"
+#include "store/id_high_water.hpp"
 
 namespace sonodem::service {
 namespace {
@@ -63,8 +67,10 @@ bool is_terminal(v1::JobState s) {
 
 JobManager::JobManager(ManagerOptions options)
     : options_(std::move(options)),
+      data_dir_lock_(options_.data_dir),
       store_((std::filesystem::create_directories(options_.data_dir), options_.data_dir / "jobs.sqlite")),
       scene_cache_(options_.scene_cache_bytes) {
+  guard_store();
   if (options_.acoustic_cache_bytes > 0) {
     acoustic_cache_ = std::make_unique<io::AcousticCacheDirectory>(options_.data_dir / "acoustic-cache",
                                                                    options_.acoustic_cache_bytes);
@@ -74,21 +80,9 @@ JobManager::JobManager(ManagerOptions options)
 JobManager::~JobManager() { drain(std::chrono::milliseconds(0)); }
 
 void JobManager::start() {
-  const auto report = store_.recover_interrupted(
-      options_.max_attempts, now_ms(),
-      error_blob(ErrorCode::kAborted,
-                 fmt::format("the server stopped while this job ran, {} times (max_attempts); "
-                             "not started again",
-                             options_.max_attempts)),
-      error_blob(ErrorCode::kCancelled, "cancelled (the server stopped while cancelling)"));
-  for (const auto& id : report.requeued) fmt::print(stderr, "sonodem-server: re-queued interrupted {}\n", id);
-  for (const auto& id : report.failed) fmt::print(stderr, "sonodem-server: {} failed: attempts exhausted\n", id);
-  // The server listens already, so a watcher may be following one of these.
-  for (const auto* ids : {&report.requeued, &report.failed, &report.cancelled}) {
-    for (const auto& id : *ids) {
-      if (const auto record = store_.get(id)) publish_change(*record);
-    }
-  }
+  check_store_at_start();
+  drop_leftover_attempts();
+  if (!health_.holds(StoreHealth::Condition::kStoreDamaged)) recover_interrupted();
   std::lock_guard lock(mutex_);
   for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this, i] { worker_loop(i); });
 }
@@ -158,6 +152,7 @@ v1::SubmitJobResponse JobManager::submit(const v1::SubmitJobRequest& original) {
   auto existing = request.request_id().empty() ? std::nullopt
                                                 : store_.find_by_request_id(request.request_id());
   if (!existing) {
+    refuse_if_read_only();
     if (store_.count({JobState::kQueued}) >= options_.max_queued) {
       throw ServiceError(ErrorCode::kResourceExhausted,
                          fmt::format("the queue is full ({} jobs waiting); try again later",
@@ -214,6 +209,7 @@ v1::SubmitJobResponse JobManager::submit_sweep(const v1::SubmitJobRequest& reque
   auto existing = request.request_id().empty() ? std::nullopt
                                                 : store_.find_by_request_id(request.request_id());
   if (!existing) {
+    refuse_if_read_only();
     const auto queued = store_.count({JobState::kQueued});
     if (queued + static_cast<std::int64_t>(plan.children.size()) > options_.max_queued) {
       throw ServiceError(ErrorCode::kResourceExhausted,
@@ -452,7 +448,7 @@ void JobManager::worker_loop(int /*index*/) {
     }
     std::optional<store::JobRecord> claimed;
     try {
-      claimed = store_.claim_next(now_ms());
+      if (ready_to_claim()) claimed = store_.claim_next(now_ms());
     } catch (const std::exception& e) {
       fmt::print(stderr, "sonodem-server: claim failed: {}\n", e.what());
     }
@@ -464,7 +460,16 @@ void JobManager::worker_loop(int /*index*/) {
                      [&] { return stop_workers_ || draining_ || work_epoch_ != epoch; });
       continue;
     }
-    run_job(*claimed);
+    try {
+      run_job(*claimed);
+    } catch (const std::exception& e) {
+      // The last line of defence (run_job handles the store's failures
+      // itself): the worker and the server go on; the store still has the
+      // job RUNNING, so the next start's recovery runs it again.
+      fmt::print(stderr, "sonodem-server: {} left unfinished: {}\n", claimed->id, e.what());
+      std::lock_guard lock(mutex_);
+      live_.erase(claimed->id);
+    }
   }
 }
 
@@ -482,7 +487,13 @@ void JobManager::run_job(const store::JobRecord& record) {
   }
   // A cancel between the claim and the line above (a sweep's cancel, say)
   // found no live job to stop: the store has it CANCELLING.
-  if (auto now = store_.get(id); now && now->state == JobState::kCancelling) {
+  std::optional<store::JobRecord> now;
+  try {
+    now = store_.get(id);
+  } catch (const store::StoreError& e) {
+    fmt::print(stderr, "sonodem-server: {}: cancel check failed: {}\n", id, e.what());
+  }
+  if (now && now->state == JobState::kCancelling) {
     std::lock_guard lock(mutex_);
     live_[id].job.set_state(v1::CANCELLING);
     control->request_stop();
@@ -497,7 +508,8 @@ void JobManager::run_job(const store::JobRecord& record) {
   // the server) is refused by run_simulation's own check, which execute_job
   // reports as this job's failure too.
   bool unreadable_row = false;
-  const io::JobOutcome outcome = [&] {
+  const auto attempt_file = io::attempt_path(options_.data_dir / record.result_file, record.attempts);
+  io::JobOutcome outcome = [&] {
     const SceneCache::Entry stored = scene_cache_.get(record.scene_json);
     if (!stored.scene) {
       unreadable_row = true;
@@ -512,8 +524,36 @@ void JobManager::run_job(const store::JobRecord& record) {
       return io::JobOutcome::failed(fmt::format("the stored scene of {} is not a runnable scene: {}", id,
                                                 io::describe(prepared.violations)));
     }
-    return io::execute_job(prepared, options_.data_dir / record.result_file, *control, acoustic_cache_.get());
+    return io::execute_job(prepared, attempt_file, *control, acoustic_cache_.get());
   }();
+  // The attempt's file becomes the result file once the attempt has ended
+  // (io/attempt_file.hpp); a drained attempt runs again from the start, and
+  // one that ran out of disk left a file no reader should be given.
+  bool disk_full = false;
+  if (outcome.ending == io::JobOutcome::Ending::kError) {
+    if (auto why = disk_full_failure(outcome.error)) {
+      outcome = io::JobOutcome::failed(*why);
+      disk_full = true;
+    }
+  }
+  bool drained = false;
+  if (outcome.ending == io::JobOutcome::Ending::kCancelled) {
+    std::lock_guard lock(mutex_);
+    drained = live_[id].stopped_for_drain;
+  }
+  if (drained || disk_full) {
+    io::drop_attempt(attempt_file);
+  } else if (std::filesystem::exists(attempt_file)) {
+    try {
+      io::publish_attempt(attempt_file, options_.data_dir / record.result_file);
+    } catch (const std::exception& e) {
+      io::drop_attempt(attempt_file);
+      const auto why = disk_full_failure(e.what());
+      disk_full = why.has_value();
+      outcome = io::JobOutcome::failed(
+          why ? *why : fmt::format("the result file could not be put in place: {}", e.what()));
+    }
+  }
 
   store::TransitionFields end;
   JobState final_state = JobState::kSucceeded;
@@ -541,43 +581,68 @@ void JobManager::run_job(const store::JobRecord& record) {
       break;
     case io::JobOutcome::Ending::kError:
       final_state = JobState::kFailed;
-      end.error_blob = error_blob(unreadable_row ? ErrorCode::kDataLoss : ErrorCode::kInternal, outcome.error);
+      end.error_blob = error_blob(disk_full        ? ErrorCode::kResourceExhausted
+                                  : unreadable_row ? ErrorCode::kDataLoss
+                                                   : ErrorCode::kInternal,
+                                  outcome.error);
       break;
   }
 
-  // Persist the last progress first, so the store's revision is at least
-  // what watchers saw; the transition then moves past it.
-  {
-    std::int64_t revision;
-    std::string progress;
-    {
-      std::lock_guard lock(mutex_);
-      revision = live_[id].job.revision();
-      progress = live_[id].job.progress().SerializeAsString();
-    }
-    store_.update_progress(id, revision, progress);
-  }
-  if (requeue) {
-    end.attempts = std::max(0, record.attempts - 1);  // a drain is not the job's fault
-  } else {
-    end.end_time_ms = now_ms();
-  }
+  // The outcome reaches the store before anyone is told. While the store
+  // cannot be written (a full disk) the worker waits and tries again, the
+  // job staying RUNNING; a stop gives up, and as the store still has the
+  // job RUNNING the next start's recovery runs it again.
   std::optional<store::JobRecord> final_record;
-  if (requeue) {
-    // Back to the queue only if nobody asked to cancel it meanwhile (a
-    // CANCELLING job must not run again); that cancel then stands.
-    final_record = store_.transition(id, {JobState::kRunning}, JobState::kQueued, end);
-    if (!final_record) {
-      store::TransitionFields cancelled;
-      cancelled.report_blob = end.report_blob;
-      cancelled.end_time_ms = now_ms();
-      cancelled.error_blob = error_blob(ErrorCode::kCancelled, "cancelled while running");
-      final_record = store_.transition(id, {JobState::kCancelling}, JobState::kCancelled, cancelled);
+  for (bool logged = false;;) {
+    try {
+      final_record = [&]() -> std::optional<store::JobRecord> {
+        // Persist the last progress first, so the store's revision is at least
+        // what watchers saw; the transition then moves past it.
+        {
+          std::int64_t revision;
+          std::string progress;
+          {
+            std::lock_guard lock(mutex_);
+            revision = live_[id].job.revision();
+            progress = live_[id].job.progress().SerializeAsString();
+          }
+          store_.update_progress(id, revision, progress);
+        }
+        if (requeue) {
+          end.attempts = std::max(0, record.attempts - 1);  // a drain is not the job's fault
+        } else {
+          end.end_time_ms = now_ms();
+        }
+        std::optional<store::JobRecord> stored;
+        if (requeue) {
+          // Back to the queue only if nobody asked to cancel it meanwhile (a
+          // CANCELLING job must not run again); that cancel then stands.
+          stored = store_.transition(id, {JobState::kRunning}, JobState::kQueued, end);
+          if (!stored) {
+            store::TransitionFields cancelled;
+            cancelled.report_blob = end.report_blob;
+            cancelled.end_time_ms = now_ms();
+            cancelled.error_blob = error_blob(ErrorCode::kCancelled, "cancelled while running");
+            stored = store_.transition(id, {JobState::kCancelling}, JobState::kCancelled, cancelled);
+          }
+        } else {
+          stored = store_.transition(id, {JobState::kRunning, JobState::kCancelling}, final_state, end);
+        }
+        if (!stored) stored = store_.get(id);
+        return stored;
+      }();
+      break;
+    } catch (const store::StoreError& e) {
+      if (!logged) fmt::print(stderr, "sonodem-server: {} ended but its end cannot be stored yet: {}\n", id, e.what());
+      logged = true;
+      std::unique_lock lock(mutex_);
+      if (stop_workers_) {
+        live_.erase(id);
+        return;
+      }
+      work_.wait_for(lock, std::chrono::seconds(1), [&] { return stop_workers_; });
     }
-  } else {
-    final_record = store_.transition(id, {JobState::kRunning, JobState::kCancelling}, final_state, end);
   }
-  if (!final_record) final_record = store_.get(id);
   finish_live(id, *final_record);
 }
 
@@ -780,6 +845,171 @@ v1::Job JobManager::to_job(const store::JobRecord& r, bool with_scene, bool live
     job.set_state(it->second.job.state());
   }
   return job;
+}
+
+// ---- store and disk ----------------------------------------------------
+
+void JobManager::guard_store() {
+  // Ids continue above every id this data dir has seen: the high-water file
+  // (kept outside jobs.sqlite, which may be deleted) and the result files.
+  const std::int64_t floor = std::max(store::read_id_high_water(options_.data_dir),
+                                      store::highest_result_file_seq(options_.data_dir));
+  reserved_seq_ = std::max(floor, store_.highest_seq());
+  if (floor > store_.highest_seq()) pending_id_floor_ = floor;
+  raise_id_floor_if_pending();
+  // Called inside every insert, before its commit: a new id is recorded
+  // outside the database before any client sees it. Under the store's lock.
+  store_.set_id_reservation([this](std::int64_t seq) {
+    if (seq <= pending_id_floor_) {
+      throw store::StoreError(fmt::format("job ids up to job-{:06d} were used before this job store was "
+                                          "created, and the store could not yet be told so",
+                                          pending_id_floor_.load()),
+                              store::StoreError::Kind::kUnwritable);
+    }
+    // A rolled-back insert hands its seq out again: recorded already.
+    if (seq <= reserved_seq_) return;
+    store::write_id_high_water(options_.data_dir, seq);
+    reserved_seq_ = seq;
+  });
+  store_.set_write_listener([this](const std::string& error) {
+    health_.set(StoreHealth::Condition::kStoreWrites,
+                error.empty() ? std::string() : fmt::format("the job store cannot be written: {}", error));
+  });
+}
+
+void JobManager::raise_id_floor_if_pending() {
+  const std::int64_t floor = pending_id_floor_;
+  if (floor == 0) return;
+  try {
+    store_.raise_id_floor(floor);
+    pending_id_floor_ = 0;
+    fmt::print(stderr, "sonodem-server: job ids continue after job-{:06d} (the job store is newer than its jobs)\n",
+               floor);
+  } catch (const store::StoreError& e) {
+    // A read-only start (a full disk): inserts are refused until it works.
+    fmt::print(stderr, "sonodem-server: could not raise the job id floor yet: {}\n", e.what());
+  }
+}
+
+void JobManager::check_store_at_start() {
+  std::string result;
+  try {
+    result = store_.quick_check();
+  } catch (const store::StoreError& e) {
+    result = e.what();
+  }
+  if (result == "ok") return;
+  const std::string reason = fmt::format(
+      "the job store {} failed its check (PRAGMA quick_check): {}; serving reads only, no job is started "
+      "or taken (restore or remove the file)",
+      (options_.data_dir / "jobs.sqlite").string(), result.substr(0, 500));
+  fmt::print(stderr, "sonodem-server: {}\n", reason);
+  health_.set(StoreHealth::Condition::kStoreDamaged, reason);
+}
+
+void JobManager::drop_leftover_attempts() {
+  // The data dir lock is ours: no attempt is running, so every .partial was
+  // left by a killed one. Its job runs again; the file would only fill the disk.
+  for (const auto& path : io::leftover_attempts(options_.data_dir)) {
+    std::error_code ec;
+    if (std::filesystem::remove(path, ec)) {
+      fmt::print(stderr, "sonodem-server: removed {} (left by an interrupted attempt)\n", path.filename().string());
+    }
+  }
+}
+
+bool JobManager::recover_interrupted() {
+  store::RecoveryReport report;
+  try {
+    report = store_.recover_interrupted(
+        options_.max_attempts, now_ms(),
+        error_blob(ErrorCode::kAborted,
+                   fmt::format("the server stopped while this job ran, {} times (max_attempts); "
+                               "not started again",
+                               options_.max_attempts)),
+        error_blob(ErrorCode::kCancelled, "cancelled (the server stopped while cancelling)"));
+  } catch (const store::StoreError& e) {
+    const bool first = !health_.holds(StoreHealth::Condition::kRecoveryPending);
+    health_.set(StoreHealth::Condition::kRecoveryPending,
+                fmt::format("read-only: the recovery of interrupted jobs could not be written ({}); no job is "
+                            "taken or started until it can",
+                            e.what()));
+    if (first) fmt::print(stderr, "sonodem-server: {}\n", health_.reason(StoreHealth::Condition::kRecoveryPending));
+    return false;
+  }
+  if (health_.holds(StoreHealth::Condition::kRecoveryPending)) {
+    fmt::print(stderr, "sonodem-server: recovery written; taking jobs again\n");
+    health_.set(StoreHealth::Condition::kRecoveryPending, "");
+  }
+  for (const auto& id : report.requeued) fmt::print(stderr, "sonodem-server: re-queued interrupted {}\n", id);
+  for (const auto& id : report.failed) fmt::print(stderr, "sonodem-server: {} failed: attempts exhausted\n", id);
+  // The server listens already, so a watcher may be following one of these.
+  for (const auto* ids : {&report.requeued, &report.failed, &report.cancelled}) {
+    for (const auto& id : *ids) {
+      try {
+        if (const auto record = store_.get(id)) publish_change(*record);
+      } catch (const store::StoreError& e) {
+        fmt::print(stderr, "sonodem-server: {}: {}\n", id, e.what());
+      }
+    }
+  }
+  return true;
+}
+
+std::string JobManager::disk_low_reason() {
+  if (options_.min_free_disk_bytes == 0) return {};
+  const std::uintmax_t free = io::free_bytes(options_.data_dir);
+  std::string reason;
+  if (free < options_.min_free_disk_bytes) {
+    reason = fmt::format("disk full: the data dir {} has {:.1f} MiB free, less than --min-free-disk-gib {:g} "
+                         "({:.1f} MiB); no job is taken or started until there is space",
+                         options_.data_dir.string(), static_cast<double>(free) / 1048576.0,
+                         static_cast<double>(options_.min_free_disk_bytes) / 1073741824.0,
+                         static_cast<double>(options_.min_free_disk_bytes) / 1048576.0);
+  }
+  const bool was_low = health_.holds(StoreHealth::Condition::kDiskLow);
+  if (reason.empty() != !was_low) {
+    fmt::print(stderr, "sonodem-server: {}\n", reason.empty() ? std::string("disk space is back") : reason);
+  }
+  health_.set(StoreHealth::Condition::kDiskLow, reason);
+  return reason;
+}
+
+void JobManager::refuse_if_read_only() {
+  raise_id_floor_if_pending();
+  if (const auto damaged = health_.reason(StoreHealth::Condition::kStoreDamaged); !damaged.empty()) {
+    throw ServiceError(ErrorCode::kUnavailable, damaged);
+  }
+  if (const auto pending = health_.reason(StoreHealth::Condition::kRecoveryPending); !pending.empty()) {
+    throw ServiceError(ErrorCode::kUnavailable, pending);
+  }
+  if (const auto low = disk_low_reason(); !low.empty()) throw ServiceError(ErrorCode::kResourceExhausted, low);
+}
+
+bool JobManager::ready_to_claim() {
+  if (health_.holds(StoreHealth::Condition::kStoreDamaged)) return false;
+  if (!disk_low_reason().empty()) return false;
+  if (health_.holds(StoreHealth::Condition::kRecoveryPending) && !recover_interrupted()) return false;
+  if (health_.holds(StoreHealth::Condition::kStoreWrites)) {
+    // A claim that finds nothing queued writes nothing, so it would not
+    // tell; a small real write does (and clears the condition).
+    try {
+      store_.probe_write();
+    } catch (const store::StoreError&) {
+      return false;
+    }
+  }
+  return true;
+}
+
+std::optional<std::string> JobManager::disk_full_failure(const std::string& error) {
+  // HDF5 reports ENOSPC inside its error stack text; a full disk after the
+  // fact says the same when the text does not.
+  const bool says_so = error.find(std::strerror(ENOSPC)) != std::string::npos;
+  const std::uintmax_t free = io::free_bytes(options_.data_dir);
+  if (!says_so && free >= std::max<std::uintmax_t>(options_.min_free_disk_bytes, 1)) return std::nullopt;
+  return fmt::format("disk full: the result file could not be written ({:.1f} MiB free in {}): {}",
+                     static_cast<double>(free) / 1048576.0, options_.data_dir.string(), error);
 }
 
 }  // namespace sonodem::service

@@ -14,6 +14,7 @@
 // queue (up to max_attempts starts, then FAILED with the reason).
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -32,8 +33,10 @@
 #include "service/job_subscriptions.hpp"
 #include "service/scene_cache.hpp"
 #include "service/service_error.hpp"
+#include "service/store_health.hpp"
 #include "service/subscription.hpp"
 #include "sonodem/v1/job_service.pb.h"
+#include "store/data_dir_lock.hpp"
 #include "store/job_store.hpp"
 
 namespace sonodem::service {
@@ -51,6 +54,11 @@ struct ManagerOptions {
   // The jobs' parsed canonical scenes kept in memory (service/scene_cache.hpp),
   // so reading a job never parses its stored JSON again.
   std::size_t scene_cache_bytes = std::size_t{64} << 20;
+  // A job is claimed only while the data dir has at least this much free
+  // space, and below it submits are refused (RESOURCE_EXHAUSTED with the
+  // numbers): a job started on a nearly full disk would only fail. 0: no
+  // check.
+  std::uintmax_t min_free_disk_bytes = std::uintmax_t{1} << 30;
 };
 
 class JobManager final : public JobBackend {
@@ -60,8 +68,16 @@ class JobManager final : public JobBackend {
   JobManager(const JobManager&) = delete;
   JobManager& operator=(const JobManager&) = delete;
 
-  // Recovers jobs a crash left running, then starts the workers.
+  // Checks the store (quick_check), removes files of killed attempts,
+  // recovers jobs a crash left running, then starts the workers. A store
+  // that fails its check, or a recovery that cannot be written (a full
+  // disk), leaves the server up read-only (see StoreHealth).
   void start();
+
+  // Told whether the server can do its work (health); at once and at every
+  // change.
+  void set_health_listener(StoreHealth::Listener listener) { health_.set_listener(std::move(listener)); }
+  bool serving() const { return health_.serving(); }
 
   // Throws ServiceError on every failure below.
   v1::SubmitJobResponse submit(const v1::SubmitJobRequest& request) override;
@@ -114,6 +130,24 @@ class JobManager final : public JobBackend {
   void stop_running(const std::vector<std::string>& ids);
   void worker_loop(int index);
   void run_job(const store::JobRecord& record);
+
+  // ---- store and disk (see StoreHealth) ----
+  // The id floor and the high-water hook, the write listener.
+  void guard_store();
+  // Raises the store's id floor if the start could not (a full disk).
+  void raise_id_floor_if_pending();
+  void check_store_at_start();
+  void drop_leftover_attempts();
+  // The start's recovery; false (and read-only) when it could not be written.
+  bool recover_interrupted();
+  // Below min_free_disk_bytes: the reason (and kDiskLow set), else "".
+  std::string disk_low_reason();
+  // Throws ServiceError when the server cannot take a job now (read-only).
+  void refuse_if_read_only();
+  // Before a claim: space, pending recovery, writes working again.
+  bool ready_to_claim();
+  // Whether a job's failure is the disk being full, and the message then.
+  std::optional<std::string> disk_full_failure(const std::string& error);
   void on_progress(const std::string& job_id, const ProgressSample& sample);
   // The record as the API's message; the live state wins while running.
   // With live_state false: the record exactly as stored (SubmitJob's reply
@@ -132,7 +166,11 @@ class JobManager final : public JobBackend {
   void publish_change(const store::JobRecord& record);
 
   ManagerOptions options_;
+  store::DataDirLock data_dir_lock_;  // before store_: taken before the store is opened
   store::JobStore store_;
+  StoreHealth health_;
+  std::int64_t reserved_seq_ = 0;     // the id high-water mark on disk (under the store's lock)
+  std::atomic<std::int64_t> pending_id_floor_{0};  // > 0: ids up to it are not yet barred in the store
   SceneCache scene_cache_;
   std::unique_ptr<io::AcousticCacheDirectory> acoustic_cache_;  // null: reuse off
   mutable std::mutex mutex_;

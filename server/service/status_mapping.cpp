@@ -2,8 +2,16 @@
 
 #include "io/hdf5_result_reader.hpp"
 #include "io/scene_codec.hpp"
+#include "store/job_store.hpp"
 
 namespace sonodem::service {
+namespace {
+
+std::string fmt_store_error(const char* what, const store::StoreError& e) {
+  return std::string(what) + ": " + e.what();
+}
+
+}  // namespace
 
 grpc::Status to_status(const ServiceError& e) {
   const auto code = static_cast<grpc::StatusCode>(static_cast<int>(e.code()));
@@ -18,6 +26,20 @@ grpc::Status status_of_current_exception() {
     throw;
   } catch (const ServiceError& e) {
     return to_status(e);
+  } catch (const store::StoreError& e) {
+    // The store failing fails this call, with the reason; the server stays up.
+    switch (e.kind()) {
+      case store::StoreError::Kind::kDiskFull:
+        return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, fmt_store_error("disk full", e));
+      case store::StoreError::Kind::kUnwritable:
+      case store::StoreError::Kind::kBusy:
+        return grpc::Status(grpc::StatusCode::UNAVAILABLE, fmt_store_error("the job store is unavailable", e));
+      case store::StoreError::Kind::kDamaged:
+        return grpc::Status(grpc::StatusCode::DATA_LOSS, fmt_store_error("the job store is damaged", e));
+      case store::StoreError::Kind::kOther:
+        break;
+    }
+    return grpc::Status(grpc::StatusCode::INTERNAL, e.what());
   } catch (const io::ResultFileError& e) {
     return grpc::Status(grpc::StatusCode::NOT_FOUND, e.what());
   } catch (const std::exception& e) {

@@ -34,6 +34,12 @@ ServerProcess::ServerProcess(std::filesystem::path data_dir, std::vector<std::st
   start();
 }
 
+ServerProcess::ServerProcess(std::filesystem::path data_dir, std::vector<std::string> extra_args,
+                             std::filesystem::path aux_dir)
+    : data_dir_(std::move(data_dir)), extra_args_(std::move(extra_args)), aux_dir_(std::move(aux_dir)) {
+  start();
+}
+
 ServerProcess::~ServerProcess() {
   if (running()) stop(SIGKILL);
   if (owns_data_dir_) {
@@ -43,7 +49,8 @@ ServerProcess::~ServerProcess() {
 }
 
 void ServerProcess::start() {
-  const auto port_file = data_dir_ / "port";
+  const auto& aux = aux_dir_.empty() ? data_dir_ : aux_dir_;
+  const auto port_file = aux / "port";
   std::filesystem::remove(port_file);
   std::vector<std::string> args = {SONODEM_SERVER_BIN, "--listen", "127.0.0.1:0", "--data-dir",
                                    data_dir_.string(), "--port-file", port_file.string()};
@@ -54,7 +61,7 @@ void ServerProcess::start() {
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
     // Keep test output readable: the server's log goes to a file.
-    const auto log = (data_dir_ / "server.log").string();
+    const auto log = (aux / "server.log").string();
     if (FILE* f = std::fopen(log.c_str(), "a")) {
       dup2(fileno(f), STDOUT_FILENO);
       dup2(fileno(f), STDERR_FILENO);

@@ -24,6 +24,10 @@ class ServerProcess {
   explicit ServerProcess(std::vector<std::string> extra_args = {});
   // Reuses an existing data directory (a restart).
   ServerProcess(std::filesystem::path data_dir, std::vector<std::string> extra_args);
+  // As above, with the port file and the server's log in `aux_dir` instead
+  // of the data dir (a data dir on a full disk cannot take them).
+  ServerProcess(std::filesystem::path data_dir, std::vector<std::string> extra_args,
+                std::filesystem::path aux_dir);
   ~ServerProcess();  // SIGKILL if still running; removes the data dir if it made it
 
   void start();
@@ -34,6 +38,7 @@ class ServerProcess {
 
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   const std::filesystem::path& data_dir() const { return data_dir_; }
+  pid_t pid() const { return pid_; }
   std::shared_ptr<grpc::Channel> channel() const;
   std::unique_ptr<v1::SimulationService::Stub> stub() const;
   void keep_data_dir() { owns_data_dir_ = false; }
@@ -41,6 +46,7 @@ class ServerProcess {
  private:
   std::filesystem::path data_dir_;
   std::vector<std::string> extra_args_;
+  std::filesystem::path aux_dir_;  // port file and log; the data dir when empty
   bool owns_data_dir_ = false;
   pid_t pid_ = -1;
   int port_ = 0;
