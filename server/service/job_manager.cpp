@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
+#include <fstream>
 #include <cstring>
 
 #include "io/attempt_file.hpp"
@@ -82,6 +83,7 @@ JobManager::~JobManager() { drain(std::chrono::milliseconds(0)); }
 void JobManager::start() {
   check_store_at_start();
   drop_leftover_attempts();
+  ensure_store_reserve();
   if (!health_.holds(StoreHealth::Condition::kStoreDamaged)) recover_interrupted();
   std::lock_guard lock(mutex_);
   for (int i = 0; i < options_.workers; ++i) workers_.emplace_back([this, i] { worker_loop(i); });
@@ -633,6 +635,9 @@ void JobManager::run_job(const store::JobRecord& record) {
       }();
       break;
     } catch (const store::StoreError& e) {
+      // A full disk: the space kept back for this moment lets the end be
+      // stored at once, instead of the job waiting for someone to free space.
+      if (e.kind() == store::StoreError::Kind::kDiskFull && release_store_reserve(id)) continue;
       if (!logged) fmt::print(stderr, "sonodem-server: {} ended but its end cannot be stored yet: {}\n", id, e.what());
       logged = true;
       std::unique_lock lock(mutex_);
@@ -989,6 +994,7 @@ void JobManager::refuse_if_read_only() {
 bool JobManager::ready_to_claim() {
   if (health_.holds(StoreHealth::Condition::kStoreDamaged)) return false;
   if (!disk_low_reason().empty()) return false;
+  ensure_store_reserve();
   if (health_.holds(StoreHealth::Condition::kRecoveryPending) && !recover_interrupted()) return false;
   if (health_.holds(StoreHealth::Condition::kStoreWrites)) {
     // A claim that finds nothing queued writes nothing, so it would not
@@ -999,6 +1005,36 @@ bool JobManager::ready_to_claim() {
       return false;
     }
   }
+  return true;
+}
+
+namespace {
+constexpr const char* kStoreReserveName = "store-reserve";
+constexpr std::size_t kStoreReserveBytes = std::size_t{1} << 20;
+}  // namespace
+
+void JobManager::ensure_store_reserve() {
+  const auto path = options_.data_dir / kStoreReserveName;
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) return;
+  // Only out of real headroom: the reserve must never be what fills a disk.
+  if (io::free_bytes(options_.data_dir) < options_.min_free_disk_bytes + 4 * kStoreReserveBytes) return;
+  {
+    // Written, not a sparse file or fallocate: the blocks must really be
+    // taken, so that removing the file really gives them back.
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    const std::string block(64 << 10, '\0');
+    for (std::size_t n = 0; out && n < kStoreReserveBytes; n += block.size()) out.write(block.data(), block.size());
+    if (out.flush()) return;
+  }
+  std::filesystem::remove(path, ec);
+}
+
+bool JobManager::release_store_reserve(const std::string& job_id) {
+  std::error_code ec;
+  if (!std::filesystem::remove(options_.data_dir / kStoreReserveName, ec)) return false;
+  fmt::print(stderr, "sonodem-server: disk full: released the store's reserve ({} KiB) to store the end of {}\n",
+             kStoreReserveBytes >> 10, job_id);
   return true;
 }
 

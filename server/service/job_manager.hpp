@@ -146,6 +146,11 @@ class JobManager final : public JobBackend {
   void refuse_if_read_only();
   // Before a claim: space, pending recovery, writes working again.
   bool ready_to_claim();
+  // DATA_DIR/store-reserve: 1 MiB kept back so that on a full disk the end
+  // of a running job can still be stored (the space is released for it).
+  // Made again once there is room.
+  void ensure_store_reserve();
+  bool release_store_reserve(const std::string& job_id);  // false: none left
   // Whether a job's failure is the disk being full, and the message then.
   std::optional<std::string> disk_full_failure(const std::string& error);
   void on_progress(const std::string& job_id, const ProgressSample& sample);

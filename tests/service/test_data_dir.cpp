@@ -7,6 +7,7 @@
 
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "io/hdf5_result_reader.hpp"
 #include "service/server_process.hpp"
@@ -132,12 +133,17 @@ TEST(DataDir, AKilledAttemptWritesItsOwnFileAndNeverReplacesAFinishedOne) {
   // The next start drops the killed attempt's file and runs attempt 2.
   ServerProcess server(dir.path, {"--workers", "1"});
   auto stub = server.stub();
-  const v1::Job again = wait_for_job(*stub, long_id, [](const v1::Job& j) {
-    return j.state() == v1::RUNNING && j.attempts() == 2 && j.progress().fraction() > 0;
-  });
-  ASSERT_EQ(again.attempts(), 2);
   EXPECT_FALSE(std::filesystem::exists(dir.path / (long_id + ".attempt-1.h5.partial")));
-  EXPECT_TRUE(std::filesystem::exists(dir.path / (long_id + ".attempt-2.h5.partial")));
+  // (The stored progress is attempt 1's until attempt 2 reports: wait for
+  // the second attempt's file itself.)
+  const auto second_attempt = dir.path / (long_id + ".attempt-2.h5.partial");
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while (!std::filesystem::exists(second_attempt) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_TRUE(std::filesystem::exists(second_attempt));
+  EXPECT_EQ(get_job(*stub, long_id).attempts(), 2);
+  EXPECT_FALSE(std::filesystem::exists(dir.path / (long_id + ".h5")));
   v1::CancelJobRequest cancel;
   cancel.set_job_id(long_id);
   v1::Job cancelled;
