@@ -1014,6 +1014,7 @@ constexpr std::size_t kStoreReserveBytes = std::size_t{1} << 20;
 }  // namespace
 
 void JobManager::ensure_store_reserve() {
+  std::lock_guard lock(reserve_mutex_);  // every idle worker calls this
   const auto path = options_.data_dir / kStoreReserveName;
   std::error_code ec;
   if (std::filesystem::exists(path, ec)) return;
@@ -1031,6 +1032,7 @@ void JobManager::ensure_store_reserve() {
 }
 
 bool JobManager::release_store_reserve(const std::string& job_id) {
+  std::lock_guard lock(reserve_mutex_);
   std::error_code ec;
   if (!std::filesystem::remove(options_.data_dir / kStoreReserveName, ec)) return false;
   fmt::print(stderr, "sonodem-server: disk full: released the store's reserve ({} KiB) to store the end of {}\n",

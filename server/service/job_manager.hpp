@@ -175,6 +175,7 @@ class JobManager final : public JobBackend {
   store::JobStore store_;
   StoreHealth health_;
   std::int64_t reserved_seq_ = 0;     // the id high-water mark on disk (under the store's lock)
+  std::mutex reserve_mutex_;           // the store reserve's file
   std::atomic<std::int64_t> pending_id_floor_{0};  // > 0: ids up to it are not yet barred in the store
   SceneCache scene_cache_;
   std::unique_ptr<io::AcousticCacheDirectory> acoustic_cache_;  // null: reuse off

@@ -383,9 +383,11 @@ TEST(JobService, KillNineMidJobThenRestartLosesNothing) {
   std::this_thread::sleep_for(1200ms);  // past a flush of the result file
   EXPECT_EQ(server->stop(SIGKILL), 128 + SIGKILL);
 
-  // The crash left a partial result file that opens and holds samples.
+  // The crash left its attempt's file, which opens and holds samples, and
+  // nothing under the result file's name (io/attempt_file.hpp).
+  EXPECT_FALSE(std::filesystem::exists(data_dir / (victim + ".h5")));
   {
-    io::Hdf5ResultReader partial(data_dir / (victim + ".h5"));
+    io::Hdf5ResultReader partial(data_dir / (victim + ".attempt-1.h5.partial"));
     EXPECT_GT(partial.read_series("bubble/radius").value.size(), 0u);
     EXPECT_TRUE(partial.run_info().empty());  // it never finished
   }
