@@ -481,21 +481,6 @@ JobStore::~JobStore() {
   sqlite3_close_v2(db_);
 }
 
-template <class Body>
-auto JobStore::write_op(Body&& body) {
-  const sqlite3_int64 changes_before = sqlite3_total_changes64(db_);
-  try {
-    auto result = body();
-    // Only a commit that wrote rows proves writes work: a claim that found
-    // nothing queued commits without touching the disk, even a full one.
-    if (write_listener_ && sqlite3_total_changes64(db_) != changes_before) write_listener_("");
-    return result;
-  } catch (const StoreError& e) {
-    if (write_listener_ && e.storage_failure()) write_listener_(e.what());
-    throw;
-  }
-}
-
 std::string JobStore::quick_check() {
   std::lock_guard lock(mutex_);
   Statement stmt(db_, "PRAGMA quick_check", "quick_check");
@@ -517,29 +502,29 @@ std::int64_t JobStore::highest_seq() {
   return seq;
 }
 
-void JobStore::raise_id_floor(std::int64_t floor) {
+void JobStore::raise_id_floor(std::int64_t floor) try {
   std::lock_guard lock(mutex_);
-  write_op([&] {
-    ImmediateTransaction txn(db_, "raise id floor");
-    // The table exists from the schema's first AUTOINCREMENT table on; its
-    // row for jobs only after the first insert, hence both statements.
-    {
-      Statement update(db_, "UPDATE sqlite_sequence SET seq = ? WHERE name = 'jobs' AND seq < ?",
-                       "raise id floor");
-      update.bind(floor).bind(floor);
-      update.run_to_end();
-    }
-    {
-      Statement insert(db_,
-                       "INSERT INTO sqlite_sequence (name, seq) SELECT 'jobs', ? "
-                       "WHERE NOT EXISTS (SELECT 1 FROM sqlite_sequence WHERE name = 'jobs')",
-                       "set id floor");
-      insert.bind(floor);
-      insert.run_to_end();
-    }
-    txn.commit();
-    return 0;
-  });
+  ImmediateTransaction txn(db_, "raise id floor");
+  // The table exists from the schema's first AUTOINCREMENT table on; its
+  // row for jobs only after the first insert, hence both statements.
+  {
+    Statement update(db_, "UPDATE sqlite_sequence SET seq = ? WHERE name = 'jobs' AND seq < ?",
+                     "raise id floor");
+    update.bind(floor).bind(floor);
+    update.run_to_end();
+  }
+  {
+    Statement insert(db_,
+                     "INSERT INTO sqlite_sequence (name, seq) SELECT 'jobs', ? "
+                     "WHERE NOT EXISTS (SELECT 1 FROM sqlite_sequence WHERE name = 'jobs')",
+                     "set id floor");
+    insert.bind(floor);
+    insert.run_to_end();
+  }
+  txn.commit();
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 void JobStore::set_id_reservation(std::function<void(std::int64_t)> reserve) {
@@ -550,19 +535,42 @@ void JobStore::set_id_reservation(std::function<void(std::int64_t)> reserve) {
 void JobStore::set_write_listener(std::function<void(const std::string&)> listener) {
   std::lock_guard lock(mutex_);
   write_listener_ = std::move(listener);
+  changes_at_last_commit_ = sqlite3_total_changes64(db_);
+  sqlite3_commit_hook(db_, &JobStore::on_commit, this);
+}
+
+int JobStore::on_commit(void* self) {
+  // On the connection's thread, with mutex_ held. Only a commit that wrote
+  // rows proves writes work: a claim that found nothing queued commits
+  // without touching the disk, even a full one. A commit that then fails
+  // on the disk throws, and note_write_failure says so right after.
+  auto* store = static_cast<JobStore*>(self);
+  const sqlite3_int64 changes = sqlite3_total_changes64(store->db_);
+  if (changes != store->changes_at_last_commit_) {
+    store->changes_at_last_commit_ = changes;
+    if (store->write_listener_) store->write_listener_("");
+  }
+  return 0;  // never vetoes the commit
+}
+
+void JobStore::note_write_failure(const StoreError& e) {
+  // Outside mutex_ (the method's locals are gone): only storage failures,
+  // not logic errors, say anything about the disk.
+  if (write_listener_ && e.storage_failure()) write_listener_(e.what());
 }
 
 void JobStore::probe_write() {
-  std::lock_guard lock(mutex_);
   try {
+    std::lock_guard lock(mutex_);
     ImmediateTransaction txn(db_, "probe write");
     const std::int64_t version = single_int(db_, "PRAGMA user_version", "read user_version");
     exec(db_, fmt::format("PRAGMA user_version={}", version), "probe write");
     txn.commit();
   } catch (const StoreError& e) {
-    if (write_listener_ && e.storage_failure()) write_listener_(e.what());
+    note_write_failure(e);
     throw;
   }
+  // Changes no row, so the commit hook stays silent: say it here.
   if (write_listener_) write_listener_("");
 }
 
@@ -579,85 +587,87 @@ std::string JobStore::journal_mode() {
   return mode;
 }
 
-InsertResult JobStore::insert_queued(const NewJob& job) {
+InsertResult JobStore::insert_queued(const NewJob& job) try {
   std::lock_guard lock(mutex_);
-  return write_op([&]() -> InsertResult {
-    // One write transaction: the request_id lookup, the insert and the id
-    // derived from the new seq all see the same database, even with another
-    // process inserting the same request_id at the same moment.
-    ImmediateTransaction txn(db_, "insert job");
+  // One write transaction: the request_id lookup, the insert and the id
+  // derived from the new seq all see the same database, even with another
+  // process inserting the same request_id at the same moment.
+  ImmediateTransaction txn(db_, "insert job");
 
-    // Looked up before inserting, not only left to ON CONFLICT: a conflicting
-    // INSERT still allocates (and burns) an AUTOINCREMENT number, and every
-    // client retry would then leave a gap in the job ids.
-    if (!job.request_id.empty()) {
-      if (auto existing = find_by_request_id_in(db_, job.request_id)) {
-        txn.commit();
-        return InsertResult{std::move(*existing), false};
-      }
+  // Looked up before inserting, not only left to ON CONFLICT: a conflicting
+  // INSERT still allocates (and burns) an AUTOINCREMENT number, and every
+  // client retry would then leave a gap in the job ids.
+  if (!job.request_id.empty()) {
+    if (auto existing = find_by_request_id_in(db_, job.request_id)) {
+      txn.commit();
+      return InsertResult{std::move(*existing), false};
     }
+  }
 
-    InsertResult result;
-    if (auto inserted = insert_row(db_, job, job.request_id, RowKind{})) {
-      if (reserve_ids_) reserve_ids_(inserted->seq);
-      result = InsertResult{std::move(*inserted), true};
-    } else {
-      auto existing = find_by_request_id_in(db_, job.request_id);
-      if (!existing) throw StoreError("job store: insert job: conflict but no job with that request_id");
-      result = InsertResult{std::move(*existing), false};
-    }
-    txn.commit();
-    return result;
-  });
+  InsertResult result;
+  if (auto inserted = insert_row(db_, job, job.request_id, RowKind{})) {
+    if (reserve_ids_) reserve_ids_(inserted->seq);
+    result = InsertResult{std::move(*inserted), true};
+  } else {
+    auto existing = find_by_request_id_in(db_, job.request_id);
+    if (!existing) throw StoreError("job store: insert job: conflict but no job with that request_id");
+    result = InsertResult{std::move(*existing), false};
+  }
+  txn.commit();
+  return result;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
-SweepInsertResult JobStore::insert_sweep(const NewJob& parent, const std::vector<NewSweepChild>& children) {
+SweepInsertResult JobStore::insert_sweep(const NewJob& parent, const std::vector<NewSweepChild>& children) try {
   if (children.empty()) throw StoreError("job store: insert sweep: a sweep needs at least one child");
   std::lock_guard lock(mutex_);
-  return write_op([&]() -> SweepInsertResult {
-    // Parent and children in one transaction: a crash leaves all or nothing,
-    // and no worker can claim a child before its siblings exist.
-    ImmediateTransaction txn(db_, "insert sweep");
-    auto existing_sweep = [&](JobRecord existing) {
-      SweepInsertResult out;
-      out.children = children_of(db_, existing.id);
-      out.parent = std::move(existing);
-      out.inserted = false;
-      return out;
-    };
-    if (!parent.request_id.empty()) {
-      if (auto existing = find_by_request_id_in(db_, parent.request_id)) {
-        auto out = existing_sweep(std::move(*existing));
-        txn.commit();
-        return out;
-      }
-    }
-    RowKind parent_kind;
-    parent_kind.is_sweep = true;
-    auto inserted_parent = insert_row(db_, parent, parent.request_id, parent_kind);
-    if (!inserted_parent) {
-      auto existing = find_by_request_id_in(db_, parent.request_id);
-      if (!existing) throw StoreError("job store: insert sweep: conflict but no job with that request_id");
+  // Parent and children in one transaction: a crash leaves all or nothing,
+  // and no worker can claim a child before its siblings exist.
+  ImmediateTransaction txn(db_, "insert sweep");
+  auto existing_sweep = [&](JobRecord existing) {
+    SweepInsertResult out;
+    out.children = children_of(db_, existing.id);
+    out.parent = std::move(existing);
+    out.inserted = false;
+    return out;
+  };
+  if (!parent.request_id.empty()) {
+    if (auto existing = find_by_request_id_in(db_, parent.request_id)) {
       auto out = existing_sweep(std::move(*existing));
       txn.commit();
       return out;
     }
-    SweepInsertResult out;
-    out.inserted = true;
-    for (std::size_t k = 0; k < children.size(); ++k) {
-      RowKind child_kind;
-      child_kind.parent_job_id = inserted_parent->id;
-      child_kind.sweep_index = static_cast<std::int64_t>(k);
-      child_kind.sweep_point_blob = children[k].sweep_point_blob;
-      auto child = insert_row(db_, children[k].job, "", child_kind);
-      if (!child) throw StoreError("job store: insert sweep: a child was not inserted");
-      out.children.push_back(std::move(*child));
-    }
-    if (reserve_ids_) reserve_ids_(out.children.back().seq);  // the highest: inserted last
-    out.parent = std::move(*inserted_parent);
+  }
+  RowKind parent_kind;
+  parent_kind.is_sweep = true;
+  auto inserted_parent = insert_row(db_, parent, parent.request_id, parent_kind);
+  if (!inserted_parent) {
+    auto existing = find_by_request_id_in(db_, parent.request_id);
+    if (!existing) throw StoreError("job store: insert sweep: conflict but no job with that request_id");
+    auto out = existing_sweep(std::move(*existing));
     txn.commit();
     return out;
-  });
+  }
+  SweepInsertResult out;
+  out.inserted = true;
+  for (std::size_t k = 0; k < children.size(); ++k) {
+    RowKind child_kind;
+    child_kind.parent_job_id = inserted_parent->id;
+    child_kind.sweep_index = static_cast<std::int64_t>(k);
+    child_kind.sweep_point_blob = children[k].sweep_point_blob;
+    auto child = insert_row(db_, children[k].job, "", child_kind);
+    if (!child) throw StoreError("job store: insert sweep: a child was not inserted");
+    out.children.push_back(std::move(*child));
+  }
+  if (reserve_ids_) reserve_ids_(out.children.back().seq);  // the highest: inserted last
+  out.parent = std::move(*inserted_parent);
+  txn.commit();
+  return out;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 std::vector<JobRecord> JobStore::children(const std::string& parent_id) {
@@ -667,57 +677,58 @@ std::vector<JobRecord> JobStore::children(const std::string& parent_id) {
 
 std::optional<SweepCancelResult> JobStore::cancel_sweep(const std::string& parent_id, std::int64_t now_ms,
                                                         const std::string& child_error_blob,
-                                                        const std::string& parent_error_blob) {
+                                                        const std::string& parent_error_blob) try {
   std::lock_guard lock(mutex_);
-  return write_op([&]() -> std::optional<SweepCancelResult> {
-    ImmediateTransaction txn(db_, "cancel sweep");
-    auto parent = get_in(db_, parent_id);
-    if (!parent || !parent->is_sweep) return std::nullopt;  // rollback: nothing was written
-    SweepCancelResult out;
-    if (is_terminal(parent->state)) {
-      out.parent = std::move(*parent);
-      txn.commit();
-      return out;
-    }
-    {
-      Statement mark(db_,
-                     "UPDATE jobs SET state = ?, revision = revision + 1, error = ? "
-                     "WHERE id = ? AND state IN (?, ?)",
-                     "mark sweep cancelling");
-      mark.bind(JobState::kCancelling)
-          .bind_blob(parent_error_blob)
-          .bind_text(parent_id)
-          .bind(JobState::kQueued)
-          .bind(JobState::kRunning);
-      mark.run_to_end();
-    }
-    {
-      Statement queued(db_,
-                       "UPDATE jobs SET state = ?, revision = revision + 1, end_time_ms = ?, error = ? "
-                       "WHERE parent_job_id = ? AND state = ?",
-                       "cancel queued sweep children");
-      queued.bind(JobState::kCancelled)
-          .bind(now_ms)
-          .bind_blob(child_error_blob)
-          .bind_text(parent_id)
-          .bind(JobState::kQueued);
-      queued.run_to_end();
-    }
-    {
-      Statement running(db_,
-                        "UPDATE jobs SET state = ?, revision = revision + 1 "
-                        "WHERE parent_job_id = ? AND state = ? RETURNING seq, id",
-                        "stop running sweep children");
-      running.bind(JobState::kCancelling).bind_text(parent_id).bind(JobState::kRunning);
-      out.stopping = returned_ids(running);
-    }
-    refresh_parent_locked(parent_id);
-    auto updated = get_in(db_, parent_id);
-    if (!updated) throw StoreError("job store: cancel sweep: the parent vanished");
-    out.parent = std::move(*updated);
+  ImmediateTransaction txn(db_, "cancel sweep");
+  auto parent = get_in(db_, parent_id);
+  if (!parent || !parent->is_sweep) return std::nullopt;  // rollback: nothing was written
+  SweepCancelResult out;
+  if (is_terminal(parent->state)) {
+    out.parent = std::move(*parent);
     txn.commit();
     return out;
-  });
+  }
+  {
+    Statement mark(db_,
+                   "UPDATE jobs SET state = ?, revision = revision + 1, error = ? "
+                   "WHERE id = ? AND state IN (?, ?)",
+                   "mark sweep cancelling");
+    mark.bind(JobState::kCancelling)
+        .bind_blob(parent_error_blob)
+        .bind_text(parent_id)
+        .bind(JobState::kQueued)
+        .bind(JobState::kRunning);
+    mark.run_to_end();
+  }
+  {
+    Statement queued(db_,
+                     "UPDATE jobs SET state = ?, revision = revision + 1, end_time_ms = ?, error = ? "
+                     "WHERE parent_job_id = ? AND state = ?",
+                     "cancel queued sweep children");
+    queued.bind(JobState::kCancelled)
+        .bind(now_ms)
+        .bind_blob(child_error_blob)
+        .bind_text(parent_id)
+        .bind(JobState::kQueued);
+    queued.run_to_end();
+  }
+  {
+    Statement running(db_,
+                      "UPDATE jobs SET state = ?, revision = revision + 1 "
+                      "WHERE parent_job_id = ? AND state = ? RETURNING seq, id",
+                      "stop running sweep children");
+    running.bind(JobState::kCancelling).bind_text(parent_id).bind(JobState::kRunning);
+    out.stopping = returned_ids(running);
+  }
+  refresh_parent_locked(parent_id);
+  auto updated = get_in(db_, parent_id);
+  if (!updated) throw StoreError("job store: cancel sweep: the parent vanished");
+  out.parent = std::move(*updated);
+  txn.commit();
+  return out;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 void JobStore::refresh_parent_locked(const std::string& parent_id) {
@@ -786,90 +797,93 @@ std::optional<JobRecord> JobStore::find_by_request_id(const std::string& request
   return find_by_request_id_in(db_, request_id);
 }
 
-std::optional<JobRecord> JobStore::claim_next(std::int64_t now_ms) {
+std::optional<JobRecord> JobStore::claim_next(std::int64_t now_ms) try {
   std::lock_guard lock(mutex_);
-  return write_op([&]() -> std::optional<JobRecord> {
-    // BEGIN IMMEDIATE takes the write lock before the UPDATE evaluates its
-    // subquery, so two connections (or processes) can never pick the same
-    // row; a waiting one retries through the busy timeout and then sees the
-    // first one's commit. The transaction also covers the parent of a sweep
-    // child, whose state follows in the same commit. Sweep parents are never
-    // claimed: they run nothing.
-    ImmediateTransaction txn(db_, "claim next job");
-    std::optional<JobRecord> claimed;
-    {
-      Statement stmt(db_,
-                     fmt::format("UPDATE jobs SET state = ?, attempts = attempts + 1, "
-                                 "start_time_ms = ?, revision = revision + 1 "
-                                 "WHERE seq = (SELECT seq FROM jobs WHERE state = ? AND is_sweep = 0 "
-                                 "ORDER BY seq LIMIT 1) "
-                                 "RETURNING {}",
-                                 kJobColumns),
-                     "claim next job");
-      stmt.bind(JobState::kRunning).bind(now_ms).bind(JobState::kQueued);
-      claimed = single_record(stmt);
-    }
-    if (claimed && !claimed->parent_job_id.empty()) refresh_parent_locked(claimed->parent_job_id);
-    txn.commit();
-    return claimed;
-  });
+  // BEGIN IMMEDIATE takes the write lock before the UPDATE evaluates its
+  // subquery, so two connections (or processes) can never pick the same
+  // row; a waiting one retries through the busy timeout and then sees the
+  // first one's commit. The transaction also covers the parent of a sweep
+  // child, whose state follows in the same commit. Sweep parents are never
+  // claimed: they run nothing.
+  ImmediateTransaction txn(db_, "claim next job");
+  std::optional<JobRecord> claimed;
+  {
+    Statement stmt(db_,
+                   fmt::format("UPDATE jobs SET state = ?, attempts = attempts + 1, "
+                               "start_time_ms = ?, revision = revision + 1 "
+                               "WHERE seq = (SELECT seq FROM jobs WHERE state = ? AND is_sweep = 0 "
+                               "ORDER BY seq LIMIT 1) "
+                               "RETURNING {}",
+                               kJobColumns),
+                   "claim next job");
+    stmt.bind(JobState::kRunning).bind(now_ms).bind(JobState::kQueued);
+    claimed = single_record(stmt);
+  }
+  if (claimed && !claimed->parent_job_id.empty()) refresh_parent_locked(claimed->parent_job_id);
+  txn.commit();
+  return claimed;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 std::optional<JobRecord> JobStore::transition(const std::string& id,
                                               const std::vector<JobState>& from, JobState to,
-                                              const TransitionFields& fields) {
+                                              const TransitionFields& fields) try {
   if (from.empty()) return std::nullopt;  // no state qualifies
   std::lock_guard lock(mutex_);
-  return write_op([&]() -> std::optional<JobRecord> {
-    // One transaction with the derivation of a sweep child's parent.
-    ImmediateTransaction txn(db_, "transition job");
-    std::optional<JobRecord> updated;
-    {
-      // NULL for an unset field makes coalesce() keep the column; an empty
-      // blob is x'', not NULL, so it does clear the column. A sweep parent's
-      // state is derived from its children, never set.
-      Statement stmt(db_,
-                     fmt::format("UPDATE jobs SET state = ?, revision = revision + 1, "
-                                 "start_time_ms = coalesce(?, start_time_ms), "
-                                 "end_time_ms = coalesce(?, end_time_ms), "
-                                 "progress = coalesce(?, progress), "
-                                 "error = coalesce(?, error), "
-                                 "report = coalesce(?, report), "
-                                 "attempts = coalesce(?, attempts) "
-                                 "WHERE id = ? AND is_sweep = 0 AND state IN ({}) RETURNING {}",
-                                 placeholders(from.size()), kJobColumns),
-                     "transition job");
-      stmt.bind(to)
-          .bind_optional(fields.start_time_ms)
-          .bind_optional(fields.end_time_ms)
-          .bind_optional_blob(fields.progress_blob)
-          .bind_optional_blob(fields.error_blob)
-          .bind_optional_blob(fields.report_blob)
-          .bind_optional(fields.attempts)
-          .bind_text(id)
-          .bind_states(from);
-      updated = single_record(stmt);
-    }
-    if (updated && !updated->parent_job_id.empty()) refresh_parent_locked(updated->parent_job_id);
-    txn.commit();
-    return updated;
-  });
+  // One transaction with the derivation of a sweep child's parent.
+  ImmediateTransaction txn(db_, "transition job");
+  std::optional<JobRecord> updated;
+  {
+    // NULL for an unset field makes coalesce() keep the column; an empty
+    // blob is x'', not NULL, so it does clear the column. A sweep parent's
+    // state is derived from its children, never set.
+    Statement stmt(db_,
+                   fmt::format("UPDATE jobs SET state = ?, revision = revision + 1, "
+                               "start_time_ms = coalesce(?, start_time_ms), "
+                               "end_time_ms = coalesce(?, end_time_ms), "
+                               "progress = coalesce(?, progress), "
+                               "error = coalesce(?, error), "
+                               "report = coalesce(?, report), "
+                               "attempts = coalesce(?, attempts) "
+                               "WHERE id = ? AND is_sweep = 0 AND state IN ({}) RETURNING {}",
+                               placeholders(from.size()), kJobColumns),
+                   "transition job");
+    stmt.bind(to)
+        .bind_optional(fields.start_time_ms)
+        .bind_optional(fields.end_time_ms)
+        .bind_optional_blob(fields.progress_blob)
+        .bind_optional_blob(fields.error_blob)
+        .bind_optional_blob(fields.report_blob)
+        .bind_optional(fields.attempts)
+        .bind_text(id)
+        .bind_states(from);
+    updated = single_record(stmt);
+  }
+  if (updated && !updated->parent_job_id.empty()) refresh_parent_locked(updated->parent_job_id);
+  txn.commit();
+  return updated;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 bool JobStore::update_progress(const std::string& id, std::int64_t revision,
-                               const std::string& progress_blob) {
+                               const std::string& progress_blob) try {
   std::lock_guard lock(mutex_);
-  return write_op([&]() -> bool {
-    // max() with two arguments is SQLite's scalar max.
-    Statement stmt(db_,
-                   "UPDATE jobs SET progress = ?, revision = max(revision, ?) WHERE id = ? "
-                   "RETURNING seq",
-                   "update progress");
-    stmt.bind_blob(progress_blob).bind(revision).bind_text(id);
-    const bool found = stmt.step();
-    stmt.run_to_end();
-    return found;
-  });
+  // max() with two arguments is SQLite's scalar max.
+  Statement stmt(db_,
+                 "UPDATE jobs SET progress = ?, revision = max(revision, ?) WHERE id = ? "
+                 "RETURNING seq",
+                 "update progress");
+  stmt.bind_blob(progress_blob).bind(revision).bind_text(id);
+  const bool found = stmt.step();
+  stmt.run_to_end();
+  return found;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 std::vector<JobRecord> JobStore::list(const std::vector<JobState>& states, std::int64_t before_seq,
@@ -905,57 +919,58 @@ std::int64_t JobStore::count(const std::vector<JobState>& states) {
 
 RecoveryReport JobStore::recover_interrupted(int max_attempts, std::int64_t now_ms,
                                              const std::string& failed_error_blob,
-                                             const std::string& cancelled_error_blob) {
+                                             const std::string& cancelled_error_blob) try {
   std::lock_guard lock(mutex_);
-  return write_op([&]() -> RecoveryReport {
-    // One transaction: a crash during recovery leaves either all of it or none.
-    ImmediateTransaction txn(db_, "recover interrupted jobs");
-    RecoveryReport report;
-    {
-      Statement requeue(db_,
-                        "UPDATE jobs SET state = ?, revision = revision + 1 "
-                        "WHERE state = ? AND attempts < ? AND is_sweep = 0 RETURNING seq, id",
-                        "requeue interrupted jobs");
-      requeue.bind(JobState::kQueued).bind(JobState::kRunning).bind(static_cast<std::int64_t>(max_attempts));
-      report.requeued = returned_ids(requeue);
-    }
-    {
-      // Every job still RUNNING here has used up its attempts.
-      Statement fail(db_,
+  // One transaction: a crash during recovery leaves either all of it or none.
+  ImmediateTransaction txn(db_, "recover interrupted jobs");
+  RecoveryReport report;
+  {
+    Statement requeue(db_,
+                      "UPDATE jobs SET state = ?, revision = revision + 1 "
+                      "WHERE state = ? AND attempts < ? AND is_sweep = 0 RETURNING seq, id",
+                      "requeue interrupted jobs");
+    requeue.bind(JobState::kQueued).bind(JobState::kRunning).bind(static_cast<std::int64_t>(max_attempts));
+    report.requeued = returned_ids(requeue);
+  }
+  {
+    // Every job still RUNNING here has used up its attempts.
+    Statement fail(db_,
+                   "UPDATE jobs SET state = ?, revision = revision + 1, end_time_ms = ?, error = ? "
+                   "WHERE state = ? AND is_sweep = 0 RETURNING seq, id",
+                   "fail exhausted jobs");
+    fail.bind(JobState::kFailed).bind(now_ms).bind_blob(failed_error_blob).bind(JobState::kRunning);
+    report.failed = returned_ids(fail);
+  }
+  {
+    // The client asked to cancel before the crash; honour it instead of
+    // running the job again.
+    Statement cancel(db_,
                      "UPDATE jobs SET state = ?, revision = revision + 1, end_time_ms = ?, error = ? "
                      "WHERE state = ? AND is_sweep = 0 RETURNING seq, id",
-                     "fail exhausted jobs");
-      fail.bind(JobState::kFailed).bind(now_ms).bind_blob(failed_error_blob).bind(JobState::kRunning);
-      report.failed = returned_ids(fail);
-    }
+                     "cancel interrupted jobs");
+    cancel.bind(JobState::kCancelled)
+        .bind(now_ms)
+        .bind_blob(cancelled_error_blob)
+        .bind(JobState::kCancelling);
+    report.cancelled = returned_ids(cancel);
+  }
+  {
+    // Sweep parents are left out above (they run nothing): each one that
+    // has not ended is derived again from its children as they are now.
+    std::vector<std::string> parents;
     {
-      // The client asked to cancel before the crash; honour it instead of
-      // running the job again.
-      Statement cancel(db_,
-                       "UPDATE jobs SET state = ?, revision = revision + 1, end_time_ms = ?, error = ? "
-                       "WHERE state = ? AND is_sweep = 0 RETURNING seq, id",
-                       "cancel interrupted jobs");
-      cancel.bind(JobState::kCancelled)
-          .bind(now_ms)
-          .bind_blob(cancelled_error_blob)
-          .bind(JobState::kCancelling);
-      report.cancelled = returned_ids(cancel);
+      Statement open(db_, "SELECT id FROM jobs WHERE is_sweep = 1 AND state IN (?, ?, ?) ORDER BY seq",
+                     "read open sweeps");
+      open.bind(JobState::kQueued).bind(JobState::kRunning).bind(JobState::kCancelling);
+      while (open.step()) parents.push_back(open.column_text(0));
     }
-    {
-      // Sweep parents are left out above (they run nothing): each one that
-      // has not ended is derived again from its children as they are now.
-      std::vector<std::string> parents;
-      {
-        Statement open(db_, "SELECT id FROM jobs WHERE is_sweep = 1 AND state IN (?, ?, ?) ORDER BY seq",
-                       "read open sweeps");
-        open.bind(JobState::kQueued).bind(JobState::kRunning).bind(JobState::kCancelling);
-        while (open.step()) parents.push_back(open.column_text(0));
-      }
-      for (const auto& id : parents) refresh_parent_locked(id);
-    }
-    txn.commit();
-    return report;
-  });
+    for (const auto& id : parents) refresh_parent_locked(id);
+  }
+  txn.commit();
+  return report;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 }  // namespace sonodem::store

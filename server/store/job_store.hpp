@@ -164,8 +164,9 @@ class JobStore {
 
   // Told about the store's writes: "" after a transaction that changed rows
   // committed, the reason after one failed because of the storage (disk
-  // full, read-only, I/O error, damaged file). Called with the store's lock
-  // held: must not call back into the store.
+  // full, read-only, I/O error, damaged file). Set once, before the store
+  // is shared; a success is told with the store's lock held, so the
+  // listener must not call back into the store.
   void set_write_listener(std::function<void(const std::string&)> listener);
   // One small write that changes nothing (user_version rewritten with its
   // own value), to learn whether writes work again; throws StoreError.
@@ -231,14 +232,16 @@ class JobStore {
   // and raises its revision (a child changed); inside the caller's
   // transaction, with mutex_ held. An ended parent is left alone.
   void refresh_parent_locked(const std::string& parent_id);
-  // Runs a write with mutex_ held and tells write_listener_ how it went.
-  template <class Body>
-  auto write_op(Body&& body);
+  // sqlite3_commit_hook: a commit that changed rows tells the listener.
+  static int on_commit(void* self);
+  // A write failed: tells the listener if the storage is the cause.
+  void note_write_failure(const StoreError& e);
 
   std::mutex mutex_;
   sqlite3* db_ = nullptr;
   std::function<void(std::int64_t)> reserve_ids_;
   std::function<void(const std::string&)> write_listener_;
+  std::int64_t changes_at_last_commit_ = 0;  // sqlite3_total_changes64 at the last commit
 };
 
 }  // namespace sonodem::store
