@@ -30,6 +30,7 @@
 #include "core/run_control.hpp"
 #include "io/acoustic_cache.hpp"
 #include "service/job_backend.hpp"
+#include "service/job_executor.hpp"
 #include "service/job_subscriptions.hpp"
 #include "service/scene_cache.hpp"
 #include "service/service_error.hpp"
@@ -46,6 +47,10 @@ struct ManagerOptions {
   int workers = 2;
   int max_queued = 1000;        // QUEUED jobs beyond this: RESOURCE_EXHAUSTED
   int max_attempts = 3;         // worker starts per job before a crash loop is FAILED
+  // Per-user quotas (0: none). Queued: a submit over it is RESOURCE_EXHAUSTED.
+  // Running: a user's further jobs wait in the queue while others' run.
+  int max_queued_per_user = 0;
+  int max_running_per_user = 0;
   std::size_t samples_kept = 512;  // progress samples kept per job for watchers
   int threads_per_job = 1;         // threads one job's independent particle systems may use
   // Acoustic-stage records kept in data_dir/acoustic-cache for reuse by
@@ -54,6 +59,13 @@ struct ManagerOptions {
   // The jobs' parsed canonical scenes kept in memory (service/scene_cache.hpp),
   // so reading a job never parses its stored JSON again.
   std::size_t scene_cache_bytes = std::size_t{64} << 20;
+  // Containment: each job runs as `<job_executable> __run-job` in its own
+  // process (service/child_process_executor.hpp) under these limits; the
+  // server passes its own executable. Empty: jobs run on the worker
+  // threads, without isolation (an embedded manager).
+  std::filesystem::path job_executable;
+  std::uint64_t job_memory_limit_bytes = 0;  // RLIMIT_AS of a job's process; 0: none
+  double job_wall_limit_s = 0;               // a job running longer is stopped and FAILED; 0: none
   // A job is claimed only while the data dir has at least this much free
   // space, and below it submits are refused (RESOURCE_EXHAUSTED with the
   // numbers): a job started on a nearly full disk would only fail. 0: no
@@ -80,10 +92,12 @@ class JobManager final : public JobBackend {
   bool serving() const { return health_.serving(); }
 
   // Throws ServiceError on every failure below.
-  v1::SubmitJobResponse submit(const v1::SubmitJobRequest& request) override;
-  v1::Job get(const std::string& job_id) override;
-  v1::ListJobsResponse list(const v1::ListJobsRequest& request) override;
-  v1::Job cancel(const std::string& job_id) override;
+  // Every job belongs to the caller that submitted it (a sweep's children
+  // to the sweep's); a caller sees only their own (an admin everyone's).
+  v1::SubmitJobResponse submit(const Caller& caller, const v1::SubmitJobRequest& request) override;
+  v1::Job get(const Caller& caller, const std::string& job_id) override;
+  v1::ListJobsResponse list(const Caller& caller, const v1::ListJobsRequest& request) override;
+  v1::Job cancel(const Caller& caller, const std::string& job_id) override;
 
   // Calls `callback` with the job's event now (the samples after
   // since_revision) before returning, then at every revision change with
@@ -91,12 +105,12 @@ class JobManager final : public JobBackend {
   // change, one call at a time, in revision order, without the manager's
   // lock held. NOT_FOUND for an unknown job. Destroying the handle
   // unsubscribes; it may outlive the manager.
-  std::unique_ptr<Subscription> subscribe(const std::string& job_id, std::int64_t since_revision,
-                                          JobEventCallback callback) override;
+  std::unique_ptr<Subscription> subscribe(const Caller& caller, const std::string& job_id,
+                                          std::int64_t since_revision, JobEventCallback callback) override;
 
   // The result file of an ended job (FAILED_PRECONDITION before it ends,
   // NOT_FOUND if the job wrote none).
-  std::filesystem::path result_path(const std::string& job_id) override;
+  std::filesystem::path result_path(const Caller& caller, const std::string& job_id) override;
 
   // Graceful stop (SIGTERM): refuse new jobs, stop claiming, give running
   // jobs up to `timeout` to finish, then stop them and put them back in the
@@ -120,7 +134,8 @@ class JobManager final : public JobBackend {
     std::chrono::steady_clock::time_point last_persist{};
   };
 
-  v1::SubmitJobResponse submit_sweep(const v1::SubmitJobRequest& request);
+  v1::SubmitJobResponse submit_sweep(const Caller& caller, const v1::SubmitJobRequest& request);
+  void check_user_quota(const Caller& caller, std::int64_t adding);
   void check_request_id(const std::string& request_id);
   v1::Job cancel_sweep(const store::JobRecord& record);
   // A sweep parent's children, table and progress, onto `job`.
@@ -163,6 +178,7 @@ class JobManager final : public JobBackend {
   v1::JobEvent make_event_locked(const v1::Job& job, const std::deque<v1::Progress>* samples,
                                  std::int64_t since_revision);
   store::JobRecord must_get(const std::string& job_id);
+  store::JobRecord must_get(const Caller& caller, const std::string& job_id);  // NOT_FOUND if not the caller's
   void finish_live(const std::string& job_id, const store::JobRecord& final_record);
   // Tells the job's subscribers about a change; never with mutex_ held.
   void publish(const std::string& job_id);
@@ -179,6 +195,7 @@ class JobManager final : public JobBackend {
   std::atomic<std::int64_t> pending_id_floor_{0};  // > 0: ids up to it are not yet barred in the store
   SceneCache scene_cache_;
   std::unique_ptr<io::AcousticCacheDirectory> acoustic_cache_;  // null: reuse off
+  std::unique_ptr<JobExecutor> executor_;
   mutable std::mutex mutex_;
   std::condition_variable work_;       // a job was queued, or stop (workers)
   std::map<std::string, LiveJob> live_;
