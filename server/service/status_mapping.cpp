@@ -41,16 +41,18 @@ grpc::Status status_of_current_exception() {
     // The store failing fails this call, with the reason; the server stays up.
     switch (e.kind()) {
       case store::StoreError::Kind::kDiskFull:
-        return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, fmt_store_error("disk full", e));
+        return public_status(grpc::StatusCode::RESOURCE_EXHAUSTED, fmt_store_error("disk full", e));
       case store::StoreError::Kind::kUnwritable:
       case store::StoreError::Kind::kBusy:
-        return grpc::Status(grpc::StatusCode::UNAVAILABLE, fmt_store_error("the job store is unavailable", e));
+        return public_status(grpc::StatusCode::UNAVAILABLE, fmt_store_error("the job store is unavailable", e));
       case store::StoreError::Kind::kDamaged:
-        return grpc::Status(grpc::StatusCode::DATA_LOSS, fmt_store_error("the job store is damaged", e));
+        return public_status(grpc::StatusCode::DATA_LOSS, fmt_store_error("the job store is damaged", e));
       case store::StoreError::Kind::kOther:
         break;
     }
-    return grpc::Status(grpc::StatusCode::INTERNAL, e.what());
+    return public_status(grpc::StatusCode::INTERNAL, e.what());
+  } catch (const io::ResultFileDamaged& e) {
+    return grpc::Status(grpc::StatusCode::DATA_LOSS, e.what());
   } catch (const io::ResultFileError& e) {
     return public_status(grpc::StatusCode::NOT_FOUND, e.what());
   } catch (const std::exception& e) {
