@@ -23,6 +23,7 @@
 #include <algorithm>
 #include <csignal>
 #include <filesystem>
+#include <limits>
 #include <string_view>
 #include <fstream>
 #include <optional>
@@ -49,6 +50,7 @@ struct ServerOptions {
   double min_free_disk_gib = 1.0;
   double max_job_memory_gib = 0;  // 0: the default below
   double max_job_hours = 72.0;
+  double max_job_output_gib = 0;  // 0: half the data directory's free disk at start
   std::string port_file;
   // Access.
   std::string auth_tokens;
@@ -146,6 +148,21 @@ double default_job_memory_gib(int workers) {
   return 0.8 * gib / std::max(1, workers);
 }
 
+// The limits admission holds each job's cost estimate to (plan/job_limits.hpp):
+// the same memory and hours the job's process runs under, and the result
+// file's bytes, by default half the data directory's free disk (unknown free
+// space: no cap, rather than one that refuses everything).
+sonodem::JobLimits admission_job_limits(const ServerOptions& opt, double job_memory_gib) {
+  constexpr double kGiB = 1073741824.0;
+  constexpr double kNone = std::numeric_limits<double>::infinity();
+  std::error_code ec;
+  const auto space = std::filesystem::space(opt.data_dir, ec);
+  const double free_disk = ec ? kNone : static_cast<double>(space.available);
+  return {{job_memory_gib * kGiB, "--max-job-memory-gib"},
+          {opt.max_job_hours > 0 ? opt.max_job_hours * 3600.0 : kNone, "--max-job-hours"},
+          {opt.max_job_output_gib > 0 ? opt.max_job_output_gib * kGiB : 0.5 * free_disk, "--max-job-output-gib"}};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -188,11 +205,18 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-job-memory-gib", opt.max_job_memory_gib,
                  "memory (address space) one job's process may use; past it the job FAILS, nothing else "
-                 "does (0: 80% of physical memory over --workers)")
+                 "does, and a job whose estimated memory is above it is refused at submit (0: 80% of physical "
+                 "memory over --workers)")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   app.add_option("--max-job-hours", opt.max_job_hours,
-                 "wall time one job may run; past it the job is stopped and FAILS (0: no limit)")
+                 "wall time one job may run; past it the job is stopped and FAILS, and a job predicted to run "
+                 "longer is refused at submit (0: no limit)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  app.add_option("--max-job-output-gib", opt.max_job_output_gib,
+                 "bytes of one job's result file: a job estimated above it is refused at submit, one that "
+                 "writes more is stopped and FAILS (0: half the data directory's free disk at start)")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   app.add_option("--port-file", opt.port_file, "write the bound port here once listening");
@@ -284,6 +308,8 @@ int main(int argc, char** argv) {
         opt.max_job_memory_gib > 0 ? opt.max_job_memory_gib : default_job_memory_gib(opt.workers);
     mo.job_memory_limit_bytes = static_cast<std::uint64_t>(job_memory_gib * 1073741824.0);
     mo.job_wall_limit_s = opt.max_job_hours * 3600.0;
+    std::filesystem::create_directories(opt.data_dir);
+    mo.job_limits = admission_job_limits(opt, job_memory_gib);
     mo.threads_per_job = opt.threads_per_job > 0
                              ? opt.threads_per_job
                              : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / opt.workers);
@@ -318,6 +344,9 @@ int main(int argc, char** argv) {
     }
     server->GetHealthCheckService()->SetServingStatus(false);  // until the manager says
     manager.start();
+    fmt::print(stderr, "sonodem-server: per-job limits: {:.3g} GiB memory, {:.3g} h, {:.3g} GiB output\n",
+               mo.job_limits.memory_bytes.value / 1073741824.0, mo.job_limits.wall_s.value / 3600.0,
+               mo.job_limits.output_bytes.value / 1073741824.0);
     // Health follows the store and the disk (service/store_health.hpp):
     // NOT_SERVING, with the reason in the log, while jobs cannot be taken.
     // Set after start() so a store that fails its check is never reported

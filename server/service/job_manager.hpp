@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "core/run_control.hpp"
+#include "plan/job_limits.hpp"
 #include "io/acoustic_cache.hpp"
 #include "service/job_backend.hpp"
 #include "service/job_executor.hpp"
@@ -71,6 +72,13 @@ struct ManagerOptions {
   // numbers): a job started on a nearly full disk would only fail. 0: no
   // check.
   std::uintmax_t min_free_disk_bytes = std::uintmax_t{1} << 30;
+  // Admission's per-job limits (plan/job_limits.hpp): a scene whose cost
+  // estimate passes one is refused at SubmitJob (validate_only too) with
+  // RESOURCE_EXHAUSTED naming the limit and its option. The output cap is
+  // also held while the job writes (either executor). Infinite (the
+  // default here) = none; sonodem-server sets memory and hours to the
+  // same values as job_memory_limit_bytes and job_wall_limit_s.
+  JobLimits job_limits;
 };
 
 class JobManager final : public JobBackend {
@@ -137,6 +145,7 @@ class JobManager final : public JobBackend {
   v1::SubmitJobResponse submit_sweep(const Caller& caller, const v1::SubmitJobRequest& request);
   void check_user_quota(const Caller& caller, std::int64_t adding);
   void check_request_id(const std::string& request_id);
+  void check_job_limits_or_throw(const CostEstimate& estimate, const std::string& what) const;
   v1::Job cancel_sweep(const store::JobRecord& record);
   // A sweep parent's children, table and progress, onto `job`.
   void fill_sweep(v1::Job& job, const store::JobRecord& record, bool with_table);

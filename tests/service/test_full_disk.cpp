@@ -105,7 +105,9 @@ TEST(FullDisk, AJobThatRunsOutOfDiskFailsWithDiskFullAndTheNextWaitsForSpace) {
   const auto data = disk.path() / "data";
   // A floor of 4 MiB: more than the running job has written when the disk
   // fills, so removing its file does not let the next job start.
-  ServerProcess server(data, {"--workers", "1", "--min-free-disk-gib", "0.004", "--acoustic-cache-gib", "0"},
+  ServerProcess server(data,
+                       {"--workers", "1", "--min-free-disk-gib", "0.004", "--acoustic-cache-gib", "0",
+                        "--max-job-output-gib", "1"},
                        aux.path);
   auto stub = server.stub();
   std::string running, next;
@@ -144,15 +146,18 @@ TEST(FullDisk, AServerStartedOnAFullDiskComesUpReadOnly) {
   MOUNT_OR_SKIP(disk);
   TempDir aux;
   const auto data = disk.path() / "data";
+  // The long job's estimated output is more than admission allows by
+  // default on so small a disk; it never gets to write that much here.
   const std::vector<std::string> args = {"--workers", "1", "--min-free-disk-gib", "0.001", "--acoustic-cache-gib",
-                                         "0"};
+                                         "0", "--max-job-output-gib", "1"};
   std::string done, interrupted, queued;
   {
     ServerProcess server(data, args, aux.path);
     auto stub = server.stub();
     ASSERT_TRUE(submit(*stub, single_bubble_scene(), &done).ok());
     ASSERT_EQ(wait_ended(*stub, done).state(), v1::SUCCEEDED);
-    ASSERT_TRUE(submit(*stub, long_running_scene(), &interrupted).ok());
+    const grpc::Status long_submit = submit(*stub, long_running_scene(), &interrupted);
+    ASSERT_TRUE(long_submit.ok()) << long_submit.error_message();
     ASSERT_TRUE(submit(*stub, single_bubble_scene(), &queued).ok());
     ASSERT_EQ(wait_for_state(*stub, interrupted, v1::RUNNING).state(), v1::RUNNING);
     server.stop(SIGKILL);  // recovery will have something to write
