@@ -47,6 +47,7 @@ struct ServerOptions {
   int max_attempts = 3;
   double drain_timeout_s = 30.0;
   double acoustic_cache_gib = 4.0;
+  double min_free_disk_gib = 1.0;
   double max_job_memory_gib = 0;  // 0: the default below
   double max_job_hours = 72.0;
   double max_job_output_gib = 0;  // 0: half the data directory's free disk at start
@@ -197,6 +198,11 @@ int main(int argc, char** argv) {
                  "disk budget of the reused acoustic-stage records in DATA_DIR/acoustic-cache (0: no reuse)")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
+  app.add_option("--min-free-disk-gib", opt.min_free_disk_gib,
+                 "free space the data dir must have for a job to start or a submit to be taken "
+                 "(below it: RESOURCE_EXHAUSTED, health NOT_SERVING; 0: no check)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
   app.add_option("--max-job-memory-gib", opt.max_job_memory_gib,
                  "memory (address space) one job's process may use; past it the job FAILS, nothing else "
                  "does, and a job whose estimated memory is above it is refused at submit (0: 80% of physical "
@@ -276,6 +282,9 @@ int main(int argc, char** argv) {
   std::signal(SIGPIPE, SIG_IGN);
 
   try {
+    // Declared before the manager so it outlives it: the manager's workers
+    // report health to it until the manager is destroyed.
+    std::unique_ptr<grpc::Server> server;
     const std::vector<std::string> warnings = check_exposure(opt);
     std::optional<sonodem::service::TokenTable> tokens;
     if (!opt.auth_tokens.empty()) tokens = sonodem::service::TokenTable::load(opt.auth_tokens);
@@ -292,6 +301,7 @@ int main(int argc, char** argv) {
     mo.max_queued = opt.max_queue;
     mo.max_attempts = opt.max_attempts;
     mo.acoustic_cache_bytes = static_cast<std::uintmax_t>(opt.acoustic_cache_gib * 1073741824.0);
+    mo.min_free_disk_bytes = static_cast<std::uintmax_t>(opt.min_free_disk_gib * 1073741824.0);
     // Each job runs in its own process: this executable, started again.
     mo.job_executable = std::filesystem::read_symlink("/proc/self/exe");
     const double job_memory_gib =
@@ -327,16 +337,24 @@ int main(int argc, char** argv) {
     // go away (GOAWAY), so pings cannot be used to keep the server busy.
     builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 10000);
     for (const auto& w : warnings) fmt::print(stderr, "sonodem-server: {}\n", w);
-    std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+    server = builder.BuildAndStart();
     if (!server || port == 0) {
       fmt::print(stderr, "sonodem-server: cannot listen on {}\n", opt.listen);
       return 1;
     }
+    server->GetHealthCheckService()->SetServingStatus(false);  // until the manager says
     manager.start();
     fmt::print(stderr, "sonodem-server: per-job limits: {:.3g} GiB memory, {:.3g} h, {:.3g} GiB output\n",
                mo.job_limits.memory_bytes.value / 1073741824.0, mo.job_limits.wall_s.value / 3600.0,
                mo.job_limits.output_bytes.value / 1073741824.0);
-    server->GetHealthCheckService()->SetServingStatus(true);
+    // Health follows the store and the disk (service/store_health.hpp):
+    // NOT_SERVING, with the reason in the log, while jobs cannot be taken.
+    // Set after start() so a store that fails its check is never reported
+    // SERVING, not even for a moment.
+    manager.set_health_listener([&server](bool serving, const std::string& reason) {
+      server->GetHealthCheckService()->SetServingStatus(serving);
+      if (!serving) fmt::print(stderr, "sonodem-server: health NOT_SERVING: {}\n", reason);
+    });
     fmt::print("sonodem-server: listening on port {} (data dir {}, {} workers, {}, {})\n", port, opt.data_dir,
                opt.workers, opt.tls_cert.empty() ? "no TLS" : opt.tls_client_ca.empty() ? "TLS" : "mutual TLS",
                tokens ? fmt::format("{} users with tokens", tokens->size()) : std::string("no authentication"));
@@ -351,7 +369,9 @@ int main(int argc, char** argv) {
     int received = 0;
     sigwait(&signals, &received);
     fmt::print(stderr, "sonodem-server: {} received, draining\n", received == SIGTERM ? "SIGTERM" : "SIGINT");
-    server->GetHealthCheckService()->SetServingStatus(false);
+    manager.set_health_listener([&server](bool, const std::string&) {
+      server->GetHealthCheckService()->SetServingStatus(false);
+    });
     manager.drain(std::chrono::milliseconds(static_cast<long>(opt.drain_timeout_s * 1000)));
     service.stop_streams();
     server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));

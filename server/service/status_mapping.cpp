@@ -3,8 +3,16 @@
 #include "io/hdf5_result_reader.hpp"
 #include "io/scene_codec.hpp"
 #include "service/error_hygiene.hpp"
+#include "store/job_store.hpp"
 
 namespace sonodem::service {
+namespace {
+
+std::string fmt_store_error(const char* what, const store::StoreError& e) {
+  return std::string(what) + ": " + e.what();
+}
+
+}  // namespace
 
 grpc::Status public_status(grpc::StatusCode code, std::string_view message, const std::string& details) {
   if (details.empty()) return grpc::Status(code, public_message(message));
@@ -29,6 +37,20 @@ grpc::Status status_of_current_exception() {
     throw;
   } catch (const ServiceError& e) {
     return to_status(e);
+  } catch (const store::StoreError& e) {
+    // The store failing fails this call, with the reason; the server stays up.
+    switch (e.kind()) {
+      case store::StoreError::Kind::kDiskFull:
+        return public_status(grpc::StatusCode::RESOURCE_EXHAUSTED, fmt_store_error("disk full", e));
+      case store::StoreError::Kind::kUnwritable:
+      case store::StoreError::Kind::kBusy:
+        return public_status(grpc::StatusCode::UNAVAILABLE, fmt_store_error("the job store is unavailable", e));
+      case store::StoreError::Kind::kDamaged:
+        return public_status(grpc::StatusCode::DATA_LOSS, fmt_store_error("the job store is damaged", e));
+      case store::StoreError::Kind::kOther:
+        break;
+    }
+    return public_status(grpc::StatusCode::INTERNAL, e.what());
   } catch (const io::ResultFileDamaged& e) {
     return grpc::Status(grpc::StatusCode::DATA_LOSS, e.what());
   } catch (const io::ResultFileError& e) {

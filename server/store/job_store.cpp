@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <iterator>
 #include <string_view>
 #include <utility>
@@ -92,9 +93,33 @@ constexpr std::string_view kJobColumns =
 
 constexpr int kBusyTimeoutMs = 5000;
 
+StoreError::Kind kind_of(sqlite3* db) {
+  const int code = sqlite3_extended_errcode(db);
+  // An I/O error's errno says whether the disk was simply full.
+  if ((code & 0xff) == SQLITE_FULL || sqlite3_system_errno(db) == ENOSPC) return StoreError::Kind::kDiskFull;
+  switch (code & 0xff) {
+    case SQLITE_READONLY:
+    case SQLITE_IOERR:
+    case SQLITE_CANTOPEN:
+    case SQLITE_PERM:
+      return StoreError::Kind::kUnwritable;
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB:
+      return StoreError::Kind::kDamaged;
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED:
+      return StoreError::Kind::kBusy;
+    default:
+      return StoreError::Kind::kOther;
+  }
+}
+
 [[noreturn]] void throw_sqlite(sqlite3* db, std::string_view step) {
-  throw StoreError(fmt::format("job store: {}: {} (sqlite code {})", step, sqlite3_errmsg(db),
-                               sqlite3_extended_errcode(db)));
+  const StoreError::Kind kind = kind_of(db);
+  throw StoreError(fmt::format("job store: {}: {} (sqlite code {}){}", step, sqlite3_errmsg(db),
+                               sqlite3_extended_errcode(db),
+                               kind == StoreError::Kind::kDiskFull ? " [disk full]" : ""),
+                   kind);
 }
 
 std::string job_id_for(std::int64_t seq) { return fmt::format("job-{:06d}", seq); }
@@ -476,6 +501,99 @@ JobStore::~JobStore() {
   sqlite3_close_v2(db_);
 }
 
+std::string JobStore::quick_check() {
+  std::lock_guard lock(mutex_);
+  Statement stmt(db_, "PRAGMA quick_check", "quick_check");
+  std::string out;
+  while (stmt.step()) {
+    if (!out.empty()) out += '\n';
+    out += stmt.column_text(0);
+  }
+  return out;
+}
+
+std::int64_t JobStore::highest_seq() {
+  std::lock_guard lock(mutex_);
+  // sqlite_sequence keeps the highest seq ever used, even if that row is gone.
+  Statement stmt(db_, "SELECT coalesce(max(seq), 0) FROM sqlite_sequence WHERE name = 'jobs'",
+                 "read highest seq");
+  const std::int64_t seq = stmt.step() ? stmt.column_int64(0) : 0;
+  stmt.run_to_end();
+  return seq;
+}
+
+void JobStore::raise_id_floor(std::int64_t floor) try {
+  std::lock_guard lock(mutex_);
+  ImmediateTransaction txn(db_, "raise id floor");
+  // The table exists from the schema's first AUTOINCREMENT table on; its
+  // row for jobs only after the first insert, hence both statements.
+  {
+    Statement update(db_, "UPDATE sqlite_sequence SET seq = ? WHERE name = 'jobs' AND seq < ?",
+                     "raise id floor");
+    update.bind(floor).bind(floor);
+    update.run_to_end();
+  }
+  {
+    Statement insert(db_,
+                     "INSERT INTO sqlite_sequence (name, seq) SELECT 'jobs', ? "
+                     "WHERE NOT EXISTS (SELECT 1 FROM sqlite_sequence WHERE name = 'jobs')",
+                     "set id floor");
+    insert.bind(floor);
+    insert.run_to_end();
+  }
+  txn.commit();
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
+}
+
+void JobStore::set_id_reservation(std::function<void(std::int64_t)> reserve) {
+  std::lock_guard lock(mutex_);
+  reserve_ids_ = std::move(reserve);
+}
+
+void JobStore::set_write_listener(std::function<void(const std::string&)> listener) {
+  std::lock_guard lock(mutex_);
+  write_listener_ = std::move(listener);
+  changes_at_last_commit_ = sqlite3_total_changes64(db_);
+  sqlite3_commit_hook(db_, &JobStore::on_commit, this);
+}
+
+int JobStore::on_commit(void* self) {
+  // On the connection's thread, with mutex_ held. Only a commit that wrote
+  // rows proves writes work: a claim that found nothing queued commits
+  // without touching the disk, even a full one. A commit that then fails
+  // on the disk throws, and note_write_failure says so right after.
+  auto* store = static_cast<JobStore*>(self);
+  const sqlite3_int64 changes = sqlite3_total_changes64(store->db_);
+  if (changes != store->changes_at_last_commit_) {
+    store->changes_at_last_commit_ = changes;
+    if (store->write_listener_) store->write_listener_("");
+  }
+  return 0;  // never vetoes the commit
+}
+
+void JobStore::note_write_failure(const StoreError& e) {
+  // Outside mutex_ (the method's locals are gone): only storage failures,
+  // not logic errors, say anything about the disk.
+  if (write_listener_ && e.storage_failure()) write_listener_(e.what());
+}
+
+void JobStore::probe_write() {
+  try {
+    std::lock_guard lock(mutex_);
+    ImmediateTransaction txn(db_, "probe write");
+    const std::int64_t version = single_int(db_, "PRAGMA user_version", "read user_version");
+    exec(db_, fmt::format("PRAGMA user_version={}", version), "probe write");
+    txn.commit();
+  } catch (const StoreError& e) {
+    note_write_failure(e);
+    throw;
+  }
+  // Changes no row, so the commit hook stays silent: say it here.
+  if (write_listener_) write_listener_("");
+}
+
 int JobStore::schema_version() {
   std::lock_guard lock(mutex_);
   return static_cast<int>(single_int(db_, "PRAGMA user_version", "read user_version"));
@@ -489,7 +607,7 @@ std::string JobStore::journal_mode() {
   return mode;
 }
 
-InsertResult JobStore::insert_queued(const NewJob& job) {
+InsertResult JobStore::insert_queued(const NewJob& job) try {
   std::lock_guard lock(mutex_);
   // One write transaction: the request_id lookup, the insert and the id
   // derived from the new seq all see the same database, even with another
@@ -508,6 +626,7 @@ InsertResult JobStore::insert_queued(const NewJob& job) {
 
   InsertResult result;
   if (auto inserted = insert_row(db_, job, job.request_id, RowKind{})) {
+    if (reserve_ids_) reserve_ids_(inserted->seq);
     result = InsertResult{std::move(*inserted), true};
   } else {
     auto existing = find_by_request_id_in(db_, job.owner, job.request_id);
@@ -516,9 +635,12 @@ InsertResult JobStore::insert_queued(const NewJob& job) {
   }
   txn.commit();
   return result;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
-SweepInsertResult JobStore::insert_sweep(const NewJob& parent, const std::vector<NewSweepChild>& children) {
+SweepInsertResult JobStore::insert_sweep(const NewJob& parent, const std::vector<NewSweepChild>& children) try {
   if (children.empty()) throw StoreError("job store: insert sweep: a sweep needs at least one child");
   std::lock_guard lock(mutex_);
   // Parent and children in one transaction: a crash leaves all or nothing,
@@ -561,9 +683,13 @@ SweepInsertResult JobStore::insert_sweep(const NewJob& parent, const std::vector
     if (!child) throw StoreError("job store: insert sweep: a child was not inserted");
     out.children.push_back(std::move(*child));
   }
+  if (reserve_ids_) reserve_ids_(out.children.back().seq);  // the highest: inserted last
   out.parent = std::move(*inserted_parent);
   txn.commit();
   return out;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 std::vector<JobRecord> JobStore::children(const std::string& parent_id) {
@@ -573,7 +699,7 @@ std::vector<JobRecord> JobStore::children(const std::string& parent_id) {
 
 std::optional<SweepCancelResult> JobStore::cancel_sweep(const std::string& parent_id, std::int64_t now_ms,
                                                         const std::string& child_error_blob,
-                                                        const std::string& parent_error_blob) {
+                                                        const std::string& parent_error_blob) try {
   std::lock_guard lock(mutex_);
   ImmediateTransaction txn(db_, "cancel sweep");
   auto parent = get_in(db_, parent_id);
@@ -622,6 +748,9 @@ std::optional<SweepCancelResult> JobStore::cancel_sweep(const std::string& paren
   out.parent = std::move(*updated);
   txn.commit();
   return out;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 void JobStore::refresh_parent_locked(const std::string& parent_id) {
@@ -690,7 +819,7 @@ std::optional<JobRecord> JobStore::find_by_request_id(const std::string& request
   return find_by_request_id_in(db_, owner, request_id);
 }
 
-std::optional<JobRecord> JobStore::claim_next(std::int64_t now_ms, int max_running_per_owner) {
+std::optional<JobRecord> JobStore::claim_next(std::int64_t now_ms, int max_running_per_owner) try {
   std::lock_guard lock(mutex_);
   // BEGIN IMMEDIATE takes the write lock before the UPDATE evaluates its
   // subquery, so two connections (or processes) can never pick the same
@@ -726,11 +855,14 @@ std::optional<JobRecord> JobStore::claim_next(std::int64_t now_ms, int max_runni
   if (claimed && !claimed->parent_job_id.empty()) refresh_parent_locked(claimed->parent_job_id);
   txn.commit();
   return claimed;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 std::optional<JobRecord> JobStore::transition(const std::string& id,
                                               const std::vector<JobState>& from, JobState to,
-                                              const TransitionFields& fields) {
+                                              const TransitionFields& fields) try {
   if (from.empty()) return std::nullopt;  // no state qualifies
   std::lock_guard lock(mutex_);
   // One transaction with the derivation of a sweep child's parent.
@@ -765,10 +897,13 @@ std::optional<JobRecord> JobStore::transition(const std::string& id,
   if (updated && !updated->parent_job_id.empty()) refresh_parent_locked(updated->parent_job_id);
   txn.commit();
   return updated;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 bool JobStore::update_progress(const std::string& id, std::int64_t revision,
-                               const std::string& progress_blob) {
+                               const std::string& progress_blob) try {
   std::lock_guard lock(mutex_);
   // max() with two arguments is SQLite's scalar max.
   Statement stmt(db_,
@@ -779,6 +914,9 @@ bool JobStore::update_progress(const std::string& id, std::int64_t revision,
   const bool found = stmt.step();
   stmt.run_to_end();
   return found;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 std::vector<JobRecord> JobStore::list(const std::vector<JobState>& states, std::int64_t before_seq,
@@ -820,7 +958,7 @@ std::int64_t JobStore::count(const std::vector<JobState>& states, const std::opt
 
 RecoveryReport JobStore::recover_interrupted(int max_attempts, std::int64_t now_ms,
                                              const std::string& failed_error_blob,
-                                             const std::string& cancelled_error_blob) {
+                                             const std::string& cancelled_error_blob) try {
   std::lock_guard lock(mutex_);
   // One transaction: a crash during recovery leaves either all of it or none.
   ImmediateTransaction txn(db_, "recover interrupted jobs");
@@ -869,6 +1007,9 @@ RecoveryReport JobStore::recover_interrupted(int max_attempts, std::int64_t now_
   }
   txn.commit();
   return report;
+} catch (const StoreError& e) {
+  note_write_failure(e);
+  throw;
 }
 
 }  // namespace sonodem::store
