@@ -52,7 +52,7 @@ grpc::Status status_of_current_exception() {
     }
     return public_status(grpc::StatusCode::INTERNAL, e.what());
   } catch (const io::ResultFileDamaged& e) {
-    return grpc::Status(grpc::StatusCode::DATA_LOSS, e.what());
+    return public_status(grpc::StatusCode::DATA_LOSS, e.what());
   } catch (const io::ResultFileError& e) {
     return public_status(grpc::StatusCode::NOT_FOUND, e.what());
   } catch (const std::exception& e) {
