@@ -10,20 +10,24 @@
 
 namespace sonodem::io {
 
+bool write_all(int fd, std::string_view bytes) {
+  std::size_t written = 0;
+  while (written < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    written += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
 bool write_frame(int fd, const google::protobuf::MessageLite& message) {
   const std::string payload = message.SerializeAsString();
   std::string frame(4, '\0');
   const auto size = static_cast<std::uint32_t>(payload.size());
   for (int k = 0; k < 4; ++k) frame[k] = static_cast<char>((size >> (8 * k)) & 0xff);
   frame += payload;
-  std::size_t written = 0;
-  while (written < frame.size()) {
-    const ssize_t n = ::write(fd, frame.data() + written, frame.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return false;
-    written += static_cast<std::size_t>(n);
-  }
-  return true;
+  return write_all(fd, frame);
 }
 
 std::optional<std::string> FrameReader::next() {

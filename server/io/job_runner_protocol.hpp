@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "core/run_control.hpp"
 #include "io/job_execution.hpp"
@@ -17,8 +18,10 @@ namespace sonodem::io {
 // progress sample is kilobytes).
 inline constexpr std::size_t kMaxRunnerFrameBytes = std::size_t{64} << 20;
 
-// Writes the whole message with its 4-byte little-endian length; false if
-// the pipe is closed (the reader is gone). Retries on EINTR.
+// Writes all of `bytes`; false if the pipe is closed (the reader is gone).
+// Retries on EINTR and short writes.
+bool write_all(int fd, std::string_view bytes);
+// Writes the whole message with its 4-byte little-endian length.
 bool write_frame(int fd, const google::protobuf::MessageLite& message);
 
 // Accumulates bytes read from a pipe and yields the complete frames in it.

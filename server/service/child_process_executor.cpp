@@ -50,17 +50,6 @@ bool make_pipe(Fd& read_end, Fd& write_end) {
   return true;
 }
 
-bool write_all(int fd, const std::string& bytes) {
-  std::size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return false;
-    written += static_cast<std::size_t>(n);
-  }
-  return true;
-}
-
 }  // namespace
 
 ChildProcessExecutor::ChildProcessExecutor(std::filesystem::path executable, ChildProcessLimits limits,
@@ -134,7 +123,7 @@ io::JobOutcome ChildProcessExecutor::run(const JobLaunch& job, RunControl& contr
   // The job is small (a scene) but may exceed the pipe's buffer: the child
   // reads it whole before anything else. A child that died at once gives
   // EPIPE here (SIGPIPE is ignored by the server), and its status below.
-  write_all(job_write.fd, request_bytes);
+  io::write_all(job_write.fd, request_bytes);
   job_write.reset();
 
   io::FrameReader frames;

@@ -12,6 +12,7 @@
 #include "io/attempt_file.hpp"
 #include "io/cost_estimate_codec.hpp"
 #include "io/job_execution.hpp"
+#include "io/job_runner_protocol.hpp"
 #include "io/job_trace.hpp"
 #include "io/scene_codec.hpp"
 #include "io/sweep.hpp"
@@ -747,13 +748,7 @@ void JobManager::on_progress(const std::string& id, const ProgressSample& s) {
     auto it = live_.find(id);
     if (it == live_.end()) return;
     LiveJob& live = it->second;
-    v1::Progress p;
-    p.set_fraction(s.fraction);
-    p.set_stage(s.stage);
-    p.set_sim_time_s(s.sim_time_s);
-    p.set_wall_time_s(s.wall_time_s);
-    p.set_eta_s(s.eta_s);
-    for (const auto& [k, v] : s.observables) (*p.mutable_observables())[k] = v;
+    v1::Progress p = io::progress_to_proto(s);
     live.job.set_revision(live.job.revision() + 1);
     p.set_revision(live.job.revision());
     *live.job.mutable_progress() = p;

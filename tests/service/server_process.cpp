@@ -159,6 +159,29 @@ std::unique_ptr<grpc::ClientContext> context_with_deadline(std::chrono::seconds 
   return ctx;
 }
 
+v1::SubmitJobResponse submit_job(v1::SimulationService::Stub& stub, const v1::Scene& scene,
+                                 const std::string& request_id, grpc::Status* status_out) {
+  v1::SubmitJobRequest request;
+  *request.mutable_scene() = scene;
+  request.set_request_id(request_id);
+  v1::SubmitJobResponse response;
+  auto ctx = context_with_deadline();
+  const grpc::Status status = stub.SubmitJob(ctx.get(), request, &response);
+  if (status_out) *status_out = status;
+  else EXPECT_TRUE(status.ok()) << status.error_message();
+  return response;
+}
+
+grpc::Status cancel_job(v1::SimulationService::Stub& stub, const std::string& id, v1::Job* job) {
+  v1::CancelJobRequest request;
+  request.set_job_id(id);
+  v1::Job response;
+  auto ctx = context_with_deadline();
+  const auto status = stub.CancelJob(ctx.get(), request, &response);
+  if (job) *job = response;
+  return status;
+}
+
 v1::Job get_job(v1::SimulationService::Stub& stub, const std::string& id) {
   v1::GetJobRequest request;
   request.set_job_id(id);

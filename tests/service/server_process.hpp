@@ -62,6 +62,11 @@ v1::Scene long_running_scene(double end_time_s = 20.0);
 std::unique_ptr<grpc::ClientContext> context_with_deadline(std::chrono::seconds s = std::chrono::seconds(30));
 
 v1::Job get_job(v1::SimulationService::Stub& stub, const std::string& id);
+// SubmitJob of `scene`. Without status_out, a refusal fails the test.
+v1::SubmitJobResponse submit_job(v1::SimulationService::Stub& stub, const v1::Scene& scene,
+                                 const std::string& request_id = "", grpc::Status* status_out = nullptr);
+// CancelJob; the job as the reply has it in *job.
+grpc::Status cancel_job(v1::SimulationService::Stub& stub, const std::string& id, v1::Job* job = nullptr);
 // Polls GetJob until `predicate` holds or the timeout passes.
 template <class Pred>
 v1::Job wait_for_job(v1::SimulationService::Stub& stub, const std::string& id, Pred predicate,

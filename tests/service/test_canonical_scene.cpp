@@ -24,16 +24,6 @@ using namespace std::chrono_literals;
 
 constexpr int kDataLoss = 15;  // grpc's DATA_LOSS, the job's error code for an undecodable row
 
-v1::SubmitJobResponse submit(v1::SimulationService::Stub& stub, const v1::Scene& scene) {
-  v1::SubmitJobRequest request;
-  *request.mutable_scene() = scene;
-  v1::SubmitJobResponse response;
-  auto ctx = context_with_deadline();
-  const grpc::Status status = stub.SubmitJob(ctx.get(), request, &response);
-  EXPECT_TRUE(status.ok()) << status.error_message();
-  return response;
-}
-
 v1::Job wait_until_ended(v1::SimulationService::Stub& stub, const std::string& id) {
   return wait_for_job(stub, id, [](const v1::Job& j) { return is_terminal(j.state()); });
 }
@@ -74,7 +64,7 @@ TEST(CanonicalSceneService, GetJobShowsTheValidatedSceneOfSubmitJobAlsoAfterARes
   test_support::TempDir dir("sonodem-canonical");
   auto server = std::make_unique<ServerProcess>(dir.path, std::vector<std::string>{"--workers", "1"});
   auto stub = server->stub();
-  const v1::SubmitJobResponse response = submit(*stub, sparse_scene());
+  const v1::SubmitJobResponse response = submit_job(*stub, sparse_scene());
   const v1::Scene& validated = response.validated_scene();
   ASSERT_TRUE(validated.numerics().bubble().has_max_step_s());  // defaults explicit
   EXPECT_TRUE(MessageDifferencer::Equals(response.job().scene(), validated))
@@ -122,9 +112,9 @@ TEST(CanonicalSceneService, ACorruptStoredSceneFailsThatJobAndTheServerKeepsServ
 
   // A row changed under the running server after its job was admitted:
   // the worker reads the row as it is now, not the scene admitted earlier.
-  const std::string busy = submit(*stub, long_running_scene()).job().id();
+  const std::string busy = submit_job(*stub, long_running_scene()).job().id();
   wait_for_state(*stub, busy, v1::RUNNING);
-  const std::string changed = submit(*stub, single_bubble_scene(1e-4)).job().id();
+  const std::string changed = submit_job(*stub, single_bubble_scene(1e-4)).job().id();
   set_stored_scene(dir.path / "jobs.sqlite", changed, "{not json");
   v1::CancelJobRequest cancel;
   cancel.set_job_id(busy);
@@ -142,7 +132,7 @@ TEST(CanonicalSceneService, ACorruptStoredSceneFailsThatJobAndTheServerKeepsServ
   auto list_ctx = context_with_deadline();
   ASSERT_TRUE(stub->ListJobs(list_ctx.get(), list, &listed).ok());
   EXPECT_EQ(listed.jobs_size(), 4);
-  const std::string next = submit(*stub, single_bubble_scene(1e-4)).job().id();
+  const std::string next = submit_job(*stub, single_bubble_scene(1e-4)).job().id();
   EXPECT_EQ(wait_until_ended(*stub, next).state(), v1::SUCCEEDED);
   EXPECT_TRUE(server.running());
 }

@@ -19,16 +19,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::string submit_ok(v1::SimulationService::Stub& stub, const v1::Scene& scene) {
-  v1::SubmitJobRequest request;
-  *request.mutable_scene() = scene;
-  v1::SubmitJobResponse response;
-  auto ctx = context_with_deadline();
-  const auto status = stub.SubmitJob(ctx.get(), request, &response);
-  EXPECT_TRUE(status.ok()) << status.error_message();
-  return response.job().id();
-}
-
 std::string read_bytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream text;
@@ -58,7 +48,7 @@ TEST(DataDir, ASecondServerOnTheSameDataDirRefusesToStartNamingTheFirstsPid) {
 
   // The first one serves on, untouched.
   auto stub = first->stub();
-  const std::string id = submit_ok(*stub, single_bubble_scene());
+  const std::string id = submit_job(*stub, single_bubble_scene()).job().id();
   EXPECT_EQ(wait_ended(*stub, id).state(), v1::SUCCEEDED);
 
   // The lock dies with its holder (even kill -9): the next server starts.
@@ -74,7 +64,7 @@ TEST(DataDir, ACreatedAgainJobStoreLeavesFinishedFilesAloneAndIdsContinue) {
   {
     ServerProcess server(dir.path, {"--workers", "1"});
     auto stub = server.stub();
-    first_id = submit_ok(*stub, single_bubble_scene());
+    first_id = submit_job(*stub, single_bubble_scene()).job().id();
     const v1::Job done = wait_ended(*stub, first_id);
     ASSERT_EQ(done.state(), v1::SUCCEEDED);
     first_bytes = read_bytes(dir.path / done.result_file());
@@ -89,7 +79,7 @@ TEST(DataDir, ACreatedAgainJobStoreLeavesFinishedFilesAloneAndIdsContinue) {
   {
     ServerProcess server(dir.path, {"--workers", "1"});
     auto stub = server.stub();
-    const std::string second = submit_ok(*stub, single_bubble_scene());
+    const std::string second = submit_job(*stub, single_bubble_scene()).job().id();
     EXPECT_EQ(first_id, "job-000001");
     EXPECT_EQ(second, "job-000002");
     EXPECT_EQ(wait_ended(*stub, second).state(), v1::SUCCEEDED);
@@ -103,7 +93,7 @@ TEST(DataDir, ACreatedAgainJobStoreLeavesFinishedFilesAloneAndIdsContinue) {
   }
   ServerProcess server(dir.path, {"--workers", "1"});
   auto stub = server.stub();
-  const std::string third = submit_ok(*stub, single_bubble_scene());
+  const std::string third = submit_job(*stub, single_bubble_scene()).job().id();
   EXPECT_EQ(third, "job-000003");
   EXPECT_EQ(wait_ended(*stub, third).state(), v1::SUCCEEDED);
   EXPECT_EQ(read_bytes(dir.path / (first_id + ".h5")), first_bytes);
@@ -115,10 +105,10 @@ TEST(DataDir, AKilledAttemptWritesItsOwnFileAndNeverReplacesAFinishedOne) {
   {
     ServerProcess server(dir.path, {"--workers", "1"});
     auto stub = server.stub();
-    done_id = submit_ok(*stub, single_bubble_scene());
+    done_id = submit_job(*stub, single_bubble_scene()).job().id();
     ASSERT_EQ(wait_ended(*stub, done_id).state(), v1::SUCCEEDED);
     done_bytes = read_bytes(dir.path / (done_id + ".h5"));
-    long_id = submit_ok(*stub, long_running_scene());
+    long_id = submit_job(*stub, long_running_scene()).job().id();
     // Running and writing: into its attempt's file, not under the final name.
     const v1::Job running =
         wait_for_job(*stub, long_id, [](const v1::Job& j) { return j.progress().fraction() > 0; });
@@ -162,7 +152,7 @@ TEST(DataDir, ARerunOfAFinishedJobReplacesItsFileWithoutTruncatingIt) {
   {
     ServerProcess server(dir.path, {"--workers", "1"});
     auto stub = server.stub();
-    id = submit_ok(*stub, single_bubble_scene());
+    id = submit_job(*stub, single_bubble_scene()).job().id();
     ASSERT_EQ(wait_ended(*stub, id).state(), v1::SUCCEEDED);
     bytes = read_bytes(dir.path / (id + ".h5"));
     ASSERT_EQ(server.stop(SIGTERM), 0);

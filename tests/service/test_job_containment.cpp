@@ -18,24 +18,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::string submit(v1::SimulationService::Stub& stub, const v1::Scene& scene) {
-  v1::SubmitJobRequest request;
-  *request.mutable_scene() = scene;
-  v1::SubmitJobResponse response;
-  auto ctx = context_with_deadline();
-  const grpc::Status status = stub.SubmitJob(ctx.get(), request, &response);
-  EXPECT_TRUE(status.ok()) << status.error_message();
-  return response.job().id();
-}
-
-grpc::Status cancel(v1::SimulationService::Stub& stub, const std::string& id) {
-  v1::CancelJobRequest request;
-  request.set_job_id(id);
-  v1::Job response;
-  auto ctx = context_with_deadline();
-  return stub.CancelJob(ctx.get(), request, &response);
-}
-
 // The crucible on a 25 um acoustic grid: 16.5 million cells, about 0.9 GB
 // allocated as the stage is built, for one time step. Far over the limit
 // these tests set, far under what the machine has.
@@ -60,7 +42,7 @@ std::vector<std::string> queue_under_defaults(const std::filesystem::path& data_
   auto stub = first.stub();
   std::vector<std::string> ids;
   for (const auto& scene : scenes) {
-    ids.push_back(submit(*stub, scene));
+    ids.push_back(submit_job(*stub, scene).job().id());
     if (ids.size() == 1) wait_for_state(*stub, ids[0], v1::RUNNING);
   }
   EXPECT_EQ(first.stop(SIGTERM), 0);
@@ -93,7 +75,7 @@ TEST(JobContainment, AJobOverItsMemoryLimitFailsAloneWithTheReason) {
     EXPECT_EQ(small.attempts(), 1);
     EXPECT_EQ(get_job(*stub, ids[0]).state(), v1::RUNNING);
     EXPECT_TRUE(server.running());
-    ASSERT_TRUE(cancel(*stub, ids[0]).ok());
+    ASSERT_TRUE(cancel_job(*stub, ids[0]).ok());
     wait_for_state(*stub, ids[0], v1::CANCELLED, 5s);
   }
   std::filesystem::remove_all(data_dir);
@@ -116,7 +98,7 @@ TEST(JobContainment, AJobOverItsWallTimeLimitIsStoppedAndFailsWithTheReason) {
     io::Hdf5ResultReader partial(data_dir / slow.result_file());
     EXPECT_GT(partial.read_series("bubble/radius").value.size(), 0u);
     // And the server runs the next job.
-    const std::string next = submit(*stub, single_bubble_scene(1e-5));
+    const std::string next = submit_job(*stub, single_bubble_scene(1e-5)).job().id();
     EXPECT_EQ(wait_for_job(*stub, next, [](const v1::Job& j) { return is_terminal(j.state()); }).state(),
               v1::SUCCEEDED);
   }
@@ -129,7 +111,7 @@ TEST(JobContainment, AJobOverItsWallTimeLimitIsStoppedAndFailsWithTheReason) {
 TEST(JobContainment, AKilledOrCrashedJobProcessFailsThatJobAlone) {
   ServerProcess server({"--workers", "2"});
   auto stub = server.stub();
-  const std::string neighbour = submit(*stub, long_running_scene(0.05));
+  const std::string neighbour = submit_job(*stub, long_running_scene(0.05)).job().id();
   // RUNNING is published at the claim, before the job's process starts; a
   // progress sample comes from the process itself.
   wait_for_job(*stub, neighbour, [](const v1::Job& j) { return j.state() == v1::RUNNING && j.progress().fraction() > 0; });
@@ -137,7 +119,7 @@ TEST(JobContainment, AKilledOrCrashedJobProcessFailsThatJobAlone) {
   ASSERT_EQ(neighbour_pids.size(), 1u);
 
   for (const int signal_number : {SIGKILL, SIGSEGV}) {
-    const std::string victim = submit(*stub, long_running_scene());
+    const std::string victim = submit_job(*stub, long_running_scene()).job().id();
     wait_for_job(*stub, victim, [](const v1::Job& j) { return j.state() == v1::RUNNING && j.progress().fraction() > 0; });
     pid_t victim_pid = 0;
     for (const pid_t p : server.child_pids()) {
@@ -174,21 +156,21 @@ TEST(JobContainment, CancelWhileWaitingForAnotherJobsAcousticStageIsPrompt) {
       "numerics": { "acoustic": { "grid_spacing_m": 0.001 } }
     })");
   };
-  const std::string computing = submit(*stub, coupled(0.2));
+  const std::string computing = submit_job(*stub, coupled(0.2)).job().id();
   wait_for_job(*stub, computing, [](const v1::Job& j) { return j.state() == v1::RUNNING && j.progress().fraction() > 0; });
-  const std::string waiting = submit(*stub, coupled(2.0));
+  const std::string waiting = submit_job(*stub, coupled(2.0)).job().id();
   wait_for_state(*stub, waiting, v1::RUNNING);
   std::this_thread::sleep_for(300ms);  // well into the wait: building its one small cluster takes microseconds
   ASSERT_EQ(get_job(*stub, computing).state(), v1::RUNNING) << "the first job must still be computing";
   EXPECT_EQ(get_job(*stub, waiting).progress().fraction(), 0.0) << "the second job must be waiting, not running";
 
   const auto asked = std::chrono::steady_clock::now();
-  ASSERT_TRUE(cancel(*stub, waiting).ok());
+  ASSERT_TRUE(cancel_job(*stub, waiting).ok());
   const v1::Job cancelled = wait_for_state(*stub, waiting, v1::CANCELLED, 5s);
   EXPECT_EQ(cancelled.state(), v1::CANCELLED);
   EXPECT_LT(std::chrono::steady_clock::now() - asked, 1s);
   EXPECT_EQ(get_job(*stub, computing).state(), v1::RUNNING);
-  ASSERT_TRUE(cancel(*stub, computing).ok());
+  ASSERT_TRUE(cancel_job(*stub, computing).ok());
   wait_for_state(*stub, computing, v1::CANCELLED, 5s);
 }
 

@@ -19,29 +19,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-v1::SubmitJobResponse submit(v1::SimulationService::Stub& stub, const v1::Scene& scene,
-                             const std::string& request_id = "", grpc::Status* status_out = nullptr) {
-  v1::SubmitJobRequest request;
-  *request.mutable_scene() = scene;
-  request.set_request_id(request_id);
-  v1::SubmitJobResponse response;
-  auto ctx = context_with_deadline();
-  const grpc::Status status = stub.SubmitJob(ctx.get(), request, &response);
-  if (status_out) *status_out = status;
-  else EXPECT_TRUE(status.ok()) << status.error_message();
-  return response;
-}
-
-grpc::Status cancel(v1::SimulationService::Stub& stub, const std::string& id, v1::Job* job = nullptr) {
-  v1::CancelJobRequest request;
-  request.set_job_id(id);
-  v1::Job response;
-  auto ctx = context_with_deadline();
-  const auto status = stub.CancelJob(ctx.get(), request, &response);
-  if (job) *job = response;
-  return status;
-}
-
 // Reads a WatchJob stream to its end.
 std::vector<v1::JobEvent> watch_to_end(v1::SimulationService::Stub& stub, const std::string& id,
                                        grpc::Status* status_out = nullptr) {
@@ -61,7 +38,7 @@ std::vector<v1::JobEvent> watch_to_end(v1::SimulationService::Stub& stub, const 
 TEST(JobService, SubmitWatchToTheEndAndReadResults) {
   ServerProcess server;
   auto stub = server.stub();
-  const auto response = submit(*stub, single_bubble_scene());
+  const auto response = submit_job(*stub, single_bubble_scene());
   const std::string id = response.job().id();
   EXPECT_EQ(response.job().state(), v1::QUEUED);
   // The validated scene has every default explicit.
@@ -144,7 +121,7 @@ TEST(JobService, InvalidSceneNamesEveryFieldAndServerStaysUp) {
   scene.mutable_bubbles()->set_polytropic_exponent(7);
   scene.mutable_effects()->set_bubbles("gilmore_typo");
   grpc::Status status;
-  submit(*stub, scene, "", &status);
+  submit_job(*stub, scene, "", &status);
   ASSERT_EQ(status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   v1::ErrorDetails details;
   ASSERT_TRUE(details.ParseFromString(status.error_details()));
@@ -205,7 +182,7 @@ TEST(JobService, UnknownJobIsNotFound) {
   v1::Job job;
   auto ctx = context_with_deadline();
   EXPECT_EQ(stub->GetJob(ctx.get(), request, &job).error_code(), grpc::StatusCode::NOT_FOUND);
-  EXPECT_EQ(cancel(*stub, "job-424242").error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(cancel_job(*stub, "job-424242").error_code(), grpc::StatusCode::NOT_FOUND);
   grpc::Status status;
   watch_to_end(*stub, "job-424242", &status);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
@@ -214,13 +191,13 @@ TEST(JobService, UnknownJobIsNotFound) {
 TEST(JobService, SameRequestIdSameSceneIsTheSameJobDifferentSceneIsAnError) {
   ServerProcess server;
   auto stub = server.stub();
-  const auto first = submit(*stub, single_bubble_scene(), "sweep-7");
-  const auto again = submit(*stub, single_bubble_scene(), "sweep-7");
+  const auto first = submit_job(*stub, single_bubble_scene(), "sweep-7");
+  const auto again = submit_job(*stub, single_bubble_scene(), "sweep-7");
   EXPECT_EQ(first.job().id(), again.job().id());
   EXPECT_FALSE(first.deduplicated());
   EXPECT_TRUE(again.deduplicated());
   grpc::Status status;
-  submit(*stub, single_bubble_scene(2e-5), "sweep-7", &status);
+  submit_job(*stub, single_bubble_scene(2e-5), "sweep-7", &status);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::ALREADY_EXISTS);
   EXPECT_NE(status.error_message().find(first.job().id()), std::string::npos);
 }
@@ -228,42 +205,42 @@ TEST(JobService, SameRequestIdSameSceneIsTheSameJobDifferentSceneIsAnError) {
 TEST(JobService, CancelMidRunIsQuickAndIdempotentAndFinishedJobsRefuse) {
   ServerProcess server;
   auto stub = server.stub();
-  const std::string id = submit(*stub, long_running_scene()).job().id();
+  const std::string id = submit_job(*stub, long_running_scene()).job().id();
   wait_for_job(*stub, id, [](const v1::Job& j) { return j.state() == v1::RUNNING && j.progress().fraction() > 0; });
   const auto asked = std::chrono::steady_clock::now();
   v1::Job job;
-  ASSERT_TRUE(cancel(*stub, id, &job).ok());
+  ASSERT_TRUE(cancel_job(*stub, id, &job).ok());
   EXPECT_TRUE(job.state() == v1::CANCELLING || job.state() == v1::CANCELLED);
   job = wait_for_state(*stub, id, v1::CANCELLED, 5s);
   const auto took = std::chrono::steady_clock::now() - asked;
   EXPECT_EQ(job.state(), v1::CANCELLED);
   EXPECT_LT(took, 1s) << "cancel must take effect within a fraction of a second";
   EXPECT_EQ(job.error().code(), 1);
-  ASSERT_TRUE(cancel(*stub, id, &job).ok());  // idempotent
+  ASSERT_TRUE(cancel_job(*stub, id, &job).ok());  // idempotent
   EXPECT_EQ(job.state(), v1::CANCELLED);
   // A cancelled job keeps its partial results readable.
   io::Hdf5ResultReader partial(server.data_dir() / job.result_file());
   EXPECT_GT(partial.read_series("bubble/radius").value.size(), 0u);
   EXPECT_EQ(partial.run_info().at("status"), "cancelled");
 
-  const std::string done = submit(*stub, single_bubble_scene(1e-5)).job().id();
+  const std::string done = submit_job(*stub, single_bubble_scene(1e-5)).job().id();
   watch_to_end(*stub, done);
-  EXPECT_EQ(cancel(*stub, done).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(cancel_job(*stub, done).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   // Queued jobs cancel at once, without running.
   ServerProcess one_worker({"--workers", "1"});
   auto stub1 = one_worker.stub();
-  const std::string busy = submit(*stub1, long_running_scene()).job().id();
-  const std::string queued = submit(*stub1, single_bubble_scene()).job().id();
-  ASSERT_TRUE(cancel(*stub1, queued, &job).ok());
+  const std::string busy = submit_job(*stub1, long_running_scene()).job().id();
+  const std::string queued = submit_job(*stub1, single_bubble_scene()).job().id();
+  ASSERT_TRUE(cancel_job(*stub1, queued, &job).ok());
   EXPECT_EQ(job.state(), v1::CANCELLED);
   EXPECT_EQ(get_job(*stub1, queued).attempts(), 0);
-  ASSERT_TRUE(cancel(*stub1, busy).ok());
+  ASSERT_TRUE(cancel_job(*stub1, busy).ok());
 }
 
 TEST(JobService, ClientLeavingTheWatchDoesNotTouchTheJob) {
   ServerProcess server;
   auto stub = server.stub();
-  const std::string id = submit(*stub, single_bubble_scene(3e-3)).job().id();
+  const std::string id = submit_job(*stub, single_bubble_scene(3e-3)).job().id();
   {
     grpc::ClientContext ctx;
     v1::WatchJobRequest request;
@@ -282,7 +259,7 @@ TEST(JobService, ClientLeavingTheWatchDoesNotTouchTheJob) {
 TEST(JobService, WatchResumesWithoutRepeatingSamples) {
   ServerProcess server;
   auto stub = server.stub();
-  const std::string id = submit(*stub, long_running_scene(1.0)).job().id();  // ~2 s of wall time
+  const std::string id = submit_job(*stub, long_running_scene(1.0)).job().id();  // ~2 s of wall time
   const auto events = watch_to_end(*stub, id);
   std::int64_t last_sample = 0;
   std::size_t samples = 0;
@@ -318,7 +295,7 @@ TEST(JobService, FiftyConcurrentSubmitsAndWatchers) {
   for (int i = 0; i < kClients; ++i) {
     clients.emplace_back([&, i] {
       auto stub = server.stub();  // each client its own channel
-      ids[i] = submit(*stub, single_bubble_scene(2e-5 + 1e-7 * i)).job().id();
+      ids[i] = submit_job(*stub, single_bubble_scene(2e-5 + 1e-7 * i)).job().id();
       const auto events = watch_to_end(*stub, ids[i]);
       if (!events.empty()) final_states[i] = events.back().job().state();
     });
@@ -356,14 +333,14 @@ TEST(JobService, FiftyConcurrentSubmitsAndWatchers) {
 TEST(JobService, QueueFullIsResourceExhausted) {
   ServerProcess server({"--workers", "1", "--max-queue", "2"});
   auto stub = server.stub();
-  const std::string running = submit(*stub, long_running_scene()).job().id();
+  const std::string running = submit_job(*stub, long_running_scene()).job().id();
   wait_for_state(*stub, running, v1::RUNNING);
-  submit(*stub, single_bubble_scene());
-  submit(*stub, single_bubble_scene());
+  submit_job(*stub, single_bubble_scene());
+  submit_job(*stub, single_bubble_scene());
   grpc::Status status;
-  submit(*stub, single_bubble_scene(), "", &status);
+  submit_job(*stub, single_bubble_scene(), "", &status);
   EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
-  cancel(*stub, running);
+  cancel_job(*stub, running);
 }
 
 TEST(JobService, KillNineMidJobThenRestartLosesNothing) {
@@ -372,13 +349,13 @@ TEST(JobService, KillNineMidJobThenRestartLosesNothing) {
   const auto data_dir = server->data_dir();
   auto stub = server->stub();
   // A finished job, whose result must survive untouched.
-  const std::string finished = submit(*stub, single_bubble_scene()).job().id();
+  const std::string finished = submit_job(*stub, single_bubble_scene()).job().id();
   watch_to_end(*stub, finished);
   const auto finished_path = data_dir / get_job(*stub, finished).result_file();
   const auto finished_series = io::Hdf5ResultReader(finished_path).read_series("bubble/radius").value;
   // A job far too long to finish before the kill, and one queued behind it.
-  const std::string victim = submit(*stub, long_running_scene()).job().id();
-  const std::string waiting = submit(*stub, single_bubble_scene()).job().id();
+  const std::string victim = submit_job(*stub, long_running_scene()).job().id();
+  const std::string waiting = submit_job(*stub, single_bubble_scene()).job().id();
   wait_for_job(*stub, victim, [](const v1::Job& j) { return j.progress().sim_time_s() > 0; });
   std::this_thread::sleep_for(1200ms);  // past a flush of the result file
   EXPECT_EQ(server->stop(SIGKILL), 128 + SIGKILL);
@@ -403,7 +380,7 @@ TEST(JobService, KillNineMidJobThenRestartLosesNothing) {
   EXPECT_EQ(rerun.state(), v1::RUNNING);
   EXPECT_EQ(rerun.attempts(), 2);
   EXPECT_EQ(get_job(*stub, waiting).state(), v1::QUEUED);
-  ASSERT_TRUE(cancel(*stub, victim).ok());
+  ASSERT_TRUE(cancel_job(*stub, victim).ok());
   EXPECT_EQ(wait_for_job(*stub, waiting, [](const v1::Job& j) { return is_terminal(j.state()); }).state(),
             v1::SUCCEEDED);
   server.reset();
@@ -415,7 +392,7 @@ TEST(JobService, CrashLoopEndsFailedWithTheReason) {
   server->keep_data_dir();
   const auto data_dir = server->data_dir();
   auto stub = server->stub();
-  const std::string id = submit(*stub, long_running_scene()).job().id();
+  const std::string id = submit_job(*stub, long_running_scene()).job().id();
   wait_for_state(*stub, id, v1::RUNNING);
   server->stop(SIGKILL);
   server = std::make_unique<ServerProcess>(data_dir, std::vector<std::string>{"--workers", "1", "--max-attempts", "1"});
@@ -433,7 +410,7 @@ TEST(JobService, SigtermDrainsAndTheNextStartResumes) {
   server->keep_data_dir();
   const auto data_dir = server->data_dir();
   auto stub = server->stub();
-  const std::string id = submit(*stub, long_running_scene()).job().id();
+  const std::string id = submit_job(*stub, long_running_scene()).job().id();
   wait_for_state(*stub, id, v1::RUNNING);
   const auto asked = std::chrono::steady_clock::now();
   EXPECT_EQ(server->stop(SIGTERM), 0);  // a clean exit
@@ -446,7 +423,7 @@ TEST(JobService, SigtermDrainsAndTheNextStartResumes) {
   const auto job = wait_for_job(*stub, id, [](const v1::Job& j) { return j.state() == v1::RUNNING; });
   EXPECT_EQ(job.state(), v1::RUNNING);
   EXPECT_EQ(job.attempts(), 1);
-  ASSERT_TRUE(cancel(*stub, id).ok());
+  ASSERT_TRUE(cancel_job(*stub, id).ok());
   server.reset();
   std::filesystem::remove_all(data_dir);
 }
@@ -459,7 +436,7 @@ TEST(JobService, PulseSceneThroughTheServerWritesDaggSubclustersAndSnapshots) {
   scene.mutable_outputs()->clear_snapshot_times_s();
   scene.mutable_outputs()->add_snapshot_times_s(0);
   scene.mutable_outputs()->add_snapshot_times_s(5e-7);
-  const std::string id = submit(*stub, scene).job().id();
+  const std::string id = submit_job(*stub, scene).job().id();
   const auto events = watch_to_end(*stub, id);
   ASSERT_FALSE(events.empty());
   ASSERT_EQ(events.back().job().state(), v1::SUCCEEDED) << events.back().job().error().message();
@@ -501,7 +478,7 @@ TEST(JobService, CrucibleSceneThroughTheServerWritesProbesFieldsAndXdmf) {
   scene.mutable_outputs()->clear_field_snapshot_times_s();
   scene.mutable_outputs()->add_field_snapshot_times_s(1e-5);
   scene.mutable_outputs()->add_field_snapshot_times_s(2e-5);
-  const std::string id = submit(*stub, scene).job().id();
+  const std::string id = submit_job(*stub, scene).job().id();
   const auto events = watch_to_end(*stub, id);
   ASSERT_FALSE(events.empty());
   ASSERT_EQ(events.back().job().state(), v1::SUCCEEDED) << events.back().job().error().message();

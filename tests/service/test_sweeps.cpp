@@ -53,16 +53,6 @@ grpc::Status submit(v1::SimulationService::Stub& stub, const v1::Scene& scene, c
   return stub.SubmitJob(ctx.get(), request, response);
 }
 
-grpc::Status cancel(v1::SimulationService::Stub& stub, const std::string& id, v1::Job* job = nullptr) {
-  v1::CancelJobRequest request;
-  request.set_job_id(id);
-  v1::Job response;
-  auto ctx = context_with_deadline();
-  const auto status = stub.CancelJob(ctx.get(), request, &response);
-  if (job) *job = response;
-  return status;
-}
-
 std::vector<v1::Job> list_all(v1::SimulationService::Stub& stub) {
   v1::ListJobsRequest request;
   request.set_page_size(1000);
@@ -172,7 +162,7 @@ TEST(Sweeps, GammaSweepRunsTwoChildrenAndTheParentComparesThem) {
   EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_NE(status.error_message().find(child_a), std::string::npos) << status.error_message();
   // An ended sweep cannot be cancelled, like any ended job.
-  EXPECT_EQ(cancel(*stub, parent).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(cancel_job(*stub, parent).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
 
   // The CLI: list shows the parent as a sweep with its children under it,
   // status prints the table, and -o json has it too.
@@ -311,7 +301,7 @@ TEST(Sweeps, CancellingTheParentCancelsEveryChild) {
 
   const auto asked = std::chrono::steady_clock::now();
   v1::Job job;
-  ASSERT_TRUE(cancel(*stub, parent, &job).ok());
+  ASSERT_TRUE(cancel_job(*stub, parent, &job).ok());
   EXPECT_TRUE(job.state() == v1::CANCELLING || job.state() == v1::CANCELLED) << v1::JobState_Name(job.state());
   job = wait_for_state(*stub, parent, v1::CANCELLED, 10s);
   EXPECT_EQ(job.state(), v1::CANCELLED);
@@ -324,7 +314,7 @@ TEST(Sweeps, CancellingTheParentCancelsEveryChild) {
   }
   ASSERT_EQ(job.sweep_summary().rows_size(), 3);
   for (const auto& row : job.sweep_summary().rows()) EXPECT_EQ(row.state(), v1::CANCELLED);
-  ASSERT_TRUE(cancel(*stub, parent, &job).ok());  // idempotent
+  ASSERT_TRUE(cancel_job(*stub, parent, &job).ok());  // idempotent
   EXPECT_EQ(job.state(), v1::CANCELLED);
   // The worker is free again.
   v1::SubmitJobResponse next;
@@ -359,7 +349,7 @@ TEST(Sweeps, KillNineMidSweepThenRestartKeepsParentAndChildrenConsistent) {
   EXPECT_EQ(p.child_job_ids_size(), 2);
   EXPECT_EQ(p.attempts(), 0);
   // And the sweep still cancels as a whole.
-  ASSERT_TRUE(cancel(*stub, parent).ok());
+  ASSERT_TRUE(cancel_job(*stub, parent).ok());
   EXPECT_EQ(wait_for_state(*stub, parent, v1::CANCELLED, 10s).state(), v1::CANCELLED);
   EXPECT_EQ(get_job(*stub, second).state(), v1::CANCELLED);
   server.reset();
