@@ -45,7 +45,8 @@ FluidCoupling::FluidCoupling(const Scene& scene, FluidForceSet forces, const std
   pressure_gradient_ = forces.has(FluidForce::kPressureGradient);
   saffman_ = forces.has(FluidForce::kSaffman);
   magnus_ = forces.has(FluidForce::kMagnus);
-  reads_fluid_ = drag_ || pressure_gradient_ || saffman_ || magnus_;
+  added_mass_ = forces.has(FluidForce::kAddedMass);
+  reads_fluid_ = drag_ || pressure_gradient_ || saffman_ || magnus_ || added_mass_;
   particle_density_kg_m3_ = scene.particles.density_kg_m3;
   fluid_density_kg_m3_ = scene.melt.density_kg_m3;
   void_fraction_ = scene.numerics.dem.void_fraction;
@@ -56,6 +57,16 @@ FluidCoupling::FluidCoupling(const Scene& scene, FluidForceSet forces, const std
                            signals.empty() ? make_signal(scene.pulse) : signals.at(k), scene.melt.density_kg_m3,
                            scene.melt.viscosity_pa_s);
     }
+  }
+}
+
+void FluidCoupling::apply_effective_mass(ParticleArrays& p) const {
+  if (!added_mass_) return;
+  // Only the translational mass: a sphere turning in place moves no fluid,
+  // so inverse_inertia keeps the particle's own moment of inertia.
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    p.inverse_mass[k] =
+        1.0 / (p.mass_kg[k] + added_mass_kg(p.mass_kg[k], particle_density_kg_m3_, fluid_density_kg_m3_));
   }
 }
 
@@ -75,6 +86,9 @@ void FluidCoupling::add(int cluster, const Eigen::Vector3d& x, const Eigen::Vect
   }
   if (drag_) force += di_felice_drag_force(fluid, v, radius_m, void_fraction_);
   if (pressure_gradient_) force += pressure_gradient_force(fluid, mass_kg, particle_density_kg_m3_);
+  // The explicit half of the added mass; the -C_A rho_f V du/dt half is in
+  // the particle's inverse_mass (apply_effective_mass).
+  if (added_mass_) force += added_mass_force(fluid, mass_kg, particle_density_kg_m3_);
   if (saffman_) force += saffman_lift_force(fluid, v, radius_m);
   if (magnus_) {
     // docs/physics.md writes the Magnus terms with (w/2 - Omega); taken

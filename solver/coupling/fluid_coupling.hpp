@@ -10,6 +10,7 @@
 
 #include "coupling/pulse_field.hpp"
 #include "dem/fluid/fluid_forces.hpp"
+#include "dem/particle_arrays.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem::dem {
@@ -40,7 +41,15 @@ class FluidCoupling {
                 const std::vector<PulseSignal>& signals = {},
                 const std::vector<AcousticFlowTrace>& acoustic_flow = {});
 
-  bool any() const { return drag_ || buoyancy_ || pressure_gradient_ || saffman_ || magnus_; }
+  bool any() const { return drag_ || buoyancy_ || pressure_gradient_ || saffman_ || magnus_ || added_mass_; }
+
+  // With added_mass on, sets each particle's inverse_mass to
+  // 1 / (m + C_A rho_f V): the implicit half of the added-mass force (see
+  // added_mass_kg in fluid_forces.hpp). Called once before a system's
+  // first step, so the integrator's loops stay as they are and every
+  // translational force, contacts included, accelerates the particle with
+  // the fluid it drags along. Without added_mass it changes nothing.
+  void apply_effective_mass(ParticleArrays& particles) const;
 
   // Adds the fluid forces and torques on one particle of cluster `cluster`.
   void add(int cluster, const Eigen::Vector3d& x, const Eigen::Vector3d& v, const Eigen::Vector3d& w,
@@ -48,7 +57,8 @@ class FluidCoupling {
            Eigen::Vector3d& torque) const;
 
  private:
-  bool drag_ = false, buoyancy_ = false, pressure_gradient_ = false, saffman_ = false, magnus_ = false;
+  bool drag_ = false, buoyancy_ = false, pressure_gradient_ = false, saffman_ = false, magnus_ = false,
+       added_mass_ = false;
   bool reads_fluid_ = false;
   double particle_density_kg_m3_ = 0, fluid_density_kg_m3_ = 0, void_fraction_ = 1;
   Eigen::Vector3d gravity_m_s2_{0.0, -9.81, 0.0};  // y is up (the paper's y < 0 below the surface)

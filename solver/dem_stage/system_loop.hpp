@@ -39,6 +39,9 @@ void run_system_loop(SystemLoop& loop) {
     const auto& p = system.particles();
     fluid.add(local_cluster[p.cluster[k]], x, v, w, p.radius_m[k], p.mass_kg[k], t, force, torque);
   };
+  // The added mass's implicit half, before any force is applied (nothing
+  // when the scene does not list added_mass).
+  fluid.apply_effective_mass(system.particles());
   system.initialise<Normal, Tangential>(body_force);  // contacts at t = 0
   while (!loop.observe()) {
     system.step<Normal, Tangential>(body_force);

@@ -151,10 +151,13 @@ EffectPlan plan_effects(const Scene& scene, FieldViolations* violations) {
         out.push_back({"effects.fluid_forces", std::string(f->keyword), "with effects.acoustic on and clusters",
                        "the acoustic flow comes from the acoustic stage at each cluster's centre"});
       } else if ((f->needs & needs::kCarrierForce) && !plan.fluid_forces.has(dem::FluidForce::kDrag) &&
-                 !plan.fluid_forces.has(dem::FluidForce::kPressureGradient)) {
-        out.push_back({"effects.fluid_forces", std::string(f->keyword), "with drag or pressure_gradient",
-                       "acoustic_flow adds the sound's velocity to the fluid the drag and pressure-gradient "
-                       "forces see; alone it acts on nothing"});
+                 !plan.fluid_forces.has(dem::FluidForce::kPressureGradient) &&
+                 !plan.fluid_forces.has(dem::FluidForce::kAddedMass)) {
+        // added_mass reads the fluid's acceleration too, so it carries the
+        // sound's as the pressure-gradient force does.
+        out.push_back({"effects.fluid_forces", std::string(f->keyword), "with drag, pressure_gradient or added_mass",
+                       "acoustic_flow adds the sound's velocity to the fluid the drag, pressure-gradient and "
+                       "added-mass forces see; alone it acts on nothing"});
       }
     }
     if (plan.coupled && (!bubbles_on || !(scene.bubbles.number_density_per_m3 > 0))) {

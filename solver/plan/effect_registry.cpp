@@ -130,6 +130,13 @@ std::deque<EffectModel> builtin_models() {
        .needs = n::kFlow,
        .reads = r::kFluidVelocity | r::kVorticity},
       {.slot = S::kFluidForces,
+       .keyword = "added_mass",
+       .description = "added mass of a sphere, C_A = 1/2 (not in the paper): C_A rho_f V Dv/Dt, and m + C_A rho_f V "
+                      "as the translational mass",
+       .value = value_of(dem::FluidForce::kAddedMass),
+       .needs = n::kFlow,
+       .reads = r::kFluidAcceleration},
+      {.slot = S::kFluidForces,
        .keyword = "acoustic_flow",
        .description = "the sound's velocity at each cluster centre, added to the pulse's flow",
        .value = value_of(dem::FluidForce::kAcousticFlow),

@@ -2,7 +2,7 @@
 // "Fluid forces"), as stateless inline kernels, one per effect, so the DEM
 // body-force callable adds exactly the effects the scene switched on
 // (effects.fluid_forces: drag, buoyancy, pressure_gradient, saffman,
-// magnus) and nothing costs anything when off.
+// magnus, added_mass) and nothing costs anything when off.
 //
 // Notation (docs/physics.md): u particle velocity, v fluid velocity at the
 // particle, w particle angular velocity, Omega = curl v the fluid vorticity,
@@ -33,6 +33,10 @@ enum class FluidForce : unsigned {
   // Not a force of its own: the acoustic velocity at the cluster's centre,
   // added to the fluid that drag and the pressure-gradient force see.
   kAcousticFlow = 1u << 5,
+  // Added mass (not in the paper): an explicit force C_A rho_f V Dv/Dt
+  // plus an effective translational mass m + C_A rho_f V (see
+  // added_mass_kg below).
+  kAddedMass = 1u << 6,
 };
 
 class FluidForceSet {
@@ -149,6 +153,39 @@ inline Eigen::Vector3d gravity_buoyancy_force(double particle_mass_kg, double pa
 inline Eigen::Vector3d pressure_gradient_force(const FluidSample& fluid, double particle_mass_kg,
                                                double particle_density_kg_m3) {
   return (fluid.density / particle_density_kg_m3) * particle_mass_kg * fluid.material_derivative;
+}
+
+// ---------------------------------------------------------------------------
+// Added mass (not in the paper's Table III; docs/physics.md section 4,
+// "Added mass"): the fluid a sphere must push aside when it accelerates
+// relative to the fluid,
+//
+//   F = C_A rho_f V (Dv/Dt - du/dt),   C_A = 1/2 (a sphere), V = m / rho_p.
+//
+// F depends on the particle's own acceleration du/dt, the unknown of the
+// step. Evaluated explicitly (du/dt from the previous step) it is unstable
+// once C_A rho_f / rho_p approaches 1 (a bubble-like particle) and lags by
+// a step otherwise; the standard treatment moves -C_A rho_f V du/dt to the
+// left-hand side:
+//
+//   (m + C_A rho_f V) du/dt = F_other + C_A rho_f V Dv/Dt
+//
+// so the integrator divides every translational force (contacts included:
+// the fluid around a particle is accelerated whatever pushes it) by the
+// effective mass added_mass_kg + m, and the fluid coupling adds the
+// explicit part added_mass_force. Rotation is unaffected (a sphere
+// spinning in place displaces no fluid).
+inline constexpr double kAddedMassCoefficient = 0.5;  // C_A of a sphere
+
+// C_A rho_f V, with V = m / rho_p as in the pressure-gradient force.
+inline double added_mass_kg(double particle_mass_kg, double particle_density_kg_m3, double fluid_density_kg_m3) {
+  return kAddedMassCoefficient * fluid_density_kg_m3 / particle_density_kg_m3 * particle_mass_kg;
+}
+
+// The explicit part C_A rho_f V Dv/Dt.
+inline Eigen::Vector3d added_mass_force(const FluidSample& fluid, double particle_mass_kg,
+                                        double particle_density_kg_m3) {
+  return added_mass_kg(particle_mass_kg, particle_density_kg_m3, fluid.density) * fluid.material_derivative;
 }
 
 // ---------------------------------------------------------------------------
