@@ -198,6 +198,51 @@ const std::vector<ExampleScene>& example_scenes() {
   }
 }
 )"},
+      // The paper plus what it leaves out: the bubbles compressible
+      // (Keller-Miksis, valid to |dR/dt|/c of about 0.3, where the paper's
+      // Rayleigh-Plesset stops at 0.1) and, besides the paper scene's drag,
+      // the pressure-gradient and added-mass forces, which for particles
+      // only 1.09 times as dense as the melt are as large as the fluid's
+      // acceleration itself. Otherwise the `paper` scene, field for field
+      // (tests/unit/test_paper_plus_scene.cpp holds them together).
+      {"paper-plus",
+       "the paper scene with Keller-Miksis bubbles and, besides drag, the pressure-gradient and added-mass forces "
+       "(not in the paper)",
+       R"({
+  "name": "paper-plus",
+  "description": "The paper scene (Manoylov et al. 2017: crucible, sonotrode at 17.7 kHz and 5 um, hydrogen bubbles of 10 um at 1e9 per m3, 54 clusters of 55 particles, gamma = 0.2 J/m2, 0 to 0.25 ms) with what the paper leaves out: compressible Keller-Miksis bubbles instead of Rayleigh-Plesset, and besides drag the pressure-gradient and added-mass (C_A = 1/2) forces, which for SiC only 1.09 times as dense as the melt are as large as the fluid's acceleration.",
+  "end_time_s": 2.5e-04,
+  "crucible": { "radius_m": 0.06, "liquid_height_m": 0.175 },
+  "sonotrode": { "tip_radius_m": 0.01, "immersion_depth_m": 0.02, "frequency_hz": 17700, "amplitude_m": 5e-06 },
+  "bubbles": { "equilibrium_radius_m": 1e-05, "number_density_per_m3": 1e9 },
+  "effects": {
+    "acoustic": "linear",
+    "bubbles": "keller_miksis",
+    "dem": "on",
+    "normal_contact": "jkr",
+    "tangential_contact": "thornton_yin",
+    "fluid_forces": ["drag", "pressure_gradient", "added_mass"]
+  },
+  "particles": { "radius_m": 5e-06, "surface_energy_j_m2": 0.2 },
+  "clusters": {
+    "packing": "fcc",
+    "particle_count": 55,
+    "grid": {
+      "rows": 6, "columns": 9,
+      "first_column_x_m": 0, "first_row_y_m": -0.03,
+      "column_spacing_m": 0.005, "row_spacing_m": 0.01
+    }
+  },
+  "numerics": {
+    "acoustic": { "grid_spacing_m": 0.001, "spatial_order": 6, "time_scheme": "leapfrog" },
+    "dem": { "time_step_fraction": 0.4 }
+  },
+  "outputs": {
+    "snapshot_times_s": [1.24e-04, 1.45e-04],
+    "field_snapshot_times_s": [1.24e-04, 1.45e-04]
+  }
+}
+)"},
   };
   return scenes;
 }

@@ -113,6 +113,17 @@ TEST(Cli, ExitCodesForBadInput) {
   EXPECT_EQ(run_command(kCli + " --server 127.0.0.1:1 list 2>/dev/null"), 3);
 }
 
+TEST(Cli, SceneListOffersPaperPlusAndItValidatesWithAddedMass) {
+  TempDir dir;
+  std::string out;
+  ASSERT_EQ(run_command(kCli + " scene list", &out), 0);
+  EXPECT_NE(out.find("paper-plus "), std::string::npos) << out;
+  ASSERT_EQ(run_command(kCli + " scene example paper-plus > " + dir / "plus.json"), 0);
+  ASSERT_EQ(run_command(kCli + " validate " + dir / "plus.json" + " 2>/dev/null", &out), 0) << out;
+  EXPECT_NE(out.find("\"added_mass\""), std::string::npos) << out;
+  EXPECT_NE(out.find("\"keller_miksis\""), std::string::npos) << out;
+}
+
 TEST(Cli, SubmitWaitStatusResultsDownloadPlotAgainstServer) {
   ServerProcess server;
   TempDir dir;
