@@ -33,7 +33,7 @@ inline constexpr unsigned kParticles = 1u << 0;         // clusters or explicit 
 inline constexpr unsigned kPressure = 1u << 1;          // the wave solver, or a prescribed drive
 inline constexpr unsigned kFlow = 1u << 2;              // a pulse (prescribed, or the acoustic trace)
 inline constexpr unsigned kCoupledScene = 1u << 3;      // the acoustic stage and clusters
-inline constexpr unsigned kCarrierForce = 1u << 4;      // drag or the pressure-gradient force
+inline constexpr unsigned kCarrierForce = 1u << 4;      // drag, the pressure-gradient or the added-mass force
 }  // namespace needs
 
 // What a model reads from the fields of the run, as bits: a declaration
