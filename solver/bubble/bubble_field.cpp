@@ -124,6 +124,7 @@ BubbleField::BubbleField(const BubbleFieldSettings& settings,
   const double r0 = b.equilibrium_radius;
   state_.radius.assign(n, r0);
   state_.wall_velocity.assign(n, 0.0);
+  state_.step_mean_wall_acceleration.assign(n, 0.0);
   state_.step_s.assign(n, first_step);
   state_.void_fraction.resize(n);
   for (std::size_t c = 0; c < n; ++c) {
@@ -139,6 +140,9 @@ std::size_t BubbleField::size() const { return number_density_.size(); }
 
 std::span<const double> BubbleField::radius() const { return state_.radius; }
 std::span<const double> BubbleField::wall_velocity() const { return state_.wall_velocity; }
+std::span<const double> BubbleField::step_mean_wall_acceleration() const {
+  return state_.step_mean_wall_acceleration;
+}
 std::span<const double> BubbleField::void_fraction() const { return state_.void_fraction; }
 std::span<const double> BubbleField::max_wall_mach() const { return state_.max_wall_mach; }
 std::size_t BubbleField::cells_out_of_validity() const { return cells_out_of_validity_; }
@@ -288,6 +292,8 @@ void BubbleField::advance_model(double t_s, double dt_s, std::span<const double>
         result.accepted += integrator.statistics().accepted;
         next_.radius[cell] = y[0];
         next_.wall_velocity[cell] = y[1];
+        // The integrator's own end minus start state (see the header).
+        next_.step_mean_wall_acceleration[cell] = (y[1] - state_.wall_velocity[cell]) / dt_s;
         next_.step_s[cell] = integrator.next_step_s();
         next_.void_fraction[cell] = void_fraction_of(number_density_[cell], y[0]);
         next_.max_wall_mach[cell] = speed_max / c_sound;
@@ -324,6 +330,7 @@ void BubbleField::advance_model(double t_s, double dt_s, std::span<const double>
       const std::size_t cell = bubble_cells_[k];
       state_.radius[cell] = next_.radius[cell];
       state_.wall_velocity[cell] = next_.wall_velocity[cell];
+      state_.step_mean_wall_acceleration[cell] = next_.step_mean_wall_acceleration[cell];
       state_.step_s[cell] = next_.step_s[cell];
       state_.void_fraction[cell] = next_.void_fraction[cell];
       state_.max_wall_mach[cell] = next_.max_wall_mach[cell];

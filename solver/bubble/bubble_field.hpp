@@ -106,6 +106,24 @@ class BubbleField {
 
   std::span<const double> radius() const;          // R [m] per cell (R0 where n0 = 0)
   std::span<const double> wall_velocity() const;   // dR/dt [m/s] per cell
+  // Per cell, the mean of d2R/dt2 over the last acoustic step that advance()
+  // took (dt > 0; 0 before the first and where n0 = 0) [m/s2]:
+  //   (1/dt) integral_t^{t+dt} R'' dtau = (R'(t + dt) - R'(t)) / dt,
+  // from the integrator's own start and end states of the step. Why the
+  // state difference and not a separate sum of the sub-steps' R'': Merson's
+  // update of the R' component, R'+ = R' + h (f1/6 + 2 f4/3 + f5/6), IS the
+  // quadrature of the R'' it evaluated on that sub-step, so the sum over
+  // the accepted sub-steps and the state difference are the same number in
+  // exact arithmetic; summed separately they would drift apart by rounding
+  // over the ~1e6 sub-steps of a collapse, and the state difference is the
+  // one that agrees with wall_velocity() (what the trace records):
+  // wall_velocity before + mean * dt = wall_velocity after, to rounding.
+  // Why the step mean and not d2R/dt2 at the step's end: a collapse's R''
+  // spike lasts a few ns inside a 60 ns acoustic step, so a point value
+  // aliases it (huge or tiny by the chance of where the step ends), while
+  // the mean carries exactly the velocity change, i.e. the impulse that the
+  // pressure-gradient force on a particle integrates over the step.
+  std::span<const double> step_mean_wall_acceleration() const;
   std::span<const double> void_fraction() const;   // phi = 4/3 pi n0 R^3 per cell
   double bubble_pressure(std::size_t cell) const;  // gas pressure p_b [Pa] of the cell's bubble
 
@@ -132,6 +150,7 @@ class BubbleField {
   struct CellArrays {
     std::vector<double> radius;
     std::vector<double> wall_velocity;
+    std::vector<double> step_mean_wall_acceleration;  // over the last acoustic step
     std::vector<double> step_s;  // the controller's next step (warm start)
     std::vector<double> void_fraction;
     std::vector<double> max_wall_mach;

@@ -755,6 +755,61 @@ TEST(BubbleField, SmallHarmonicPressureGivesTheLinearVoidFractionResponse) {
   }
 }
 
+TEST(BubbleField, StepMeanWallAccelerationIsTheIntegralOfTheLinearOscillation) {
+  // A pressure step P from rest: the linearised RP, R = R0 (1 + x),
+  //   x'' + 2 b x' + w0^2 x = -F,  F = P / (rho R0^2),  x(0) = x'(0) = 0,
+  // has x'(t) = -(F / wd) e^(-b t) sin(wd t), wd = sqrt(w0^2 - b^2), so
+  // the mean of d2R/dt2 over an acoustic step [t, t + dt] is, exactly,
+  //   (1/dt) integral R0 x'' = R0 (x'(t + dt) - x'(t)) / dt.
+  // The field's step mean is compared with it for coarse steps (dt = a
+  // tenth of the natural period: the mean then differs from R'' at the
+  // step's end by tens of percent, which is checked to be far outside the
+  // tolerance), and with the field's own velocity change.
+  FieldSpec spec;
+  spec.rtol = 1e-10;
+  const Liquid& l = spec.liquid;
+  const double w0 = l.w0(), b = l.b(), wd = std::sqrt(w0 * w0 - b * b);
+  const double pa = 1e-4 * l.p0;  // x up to 2 F / w0^2 = 5e-5: O(x) nonlinearity ~1e-4
+  const double force = pa / (l.rho * l.r0 * l.r0);
+  const auto x_dot = [&](double t) { return -(force / wd) * std::exp(-b * t) * std::sin(wd * t); };
+  const auto x_ddot = [&](double t) {
+    return -(force / wd) * std::exp(-b * t) * (wd * std::cos(wd * t) - b * std::sin(wd * t));
+  };
+  const double dt = 2.0 * kPi / w0 / 10.0;
+  const double scale = l.r0 * force;  // the size of R'' (the step's initial R'')
+  BubbleField field(settings_of(spec), {3e10, 0.0});
+  double largest_end_point_gap = 0;
+  drive_field(
+      field, dt, 40, [&](std::size_t, double) { return pa; }, 1,
+      [&](std::int64_t step, const std::vector<double>&) {
+        const double t0 = static_cast<double>(step - 1) * dt, t1 = static_cast<double>(step) * dt;
+        const double exact_mean = l.r0 * (x_dot(t1) - x_dot(t0)) / dt;
+        const double got = field.step_mean_wall_acceleration()[0];
+        // Nonlinear terms O(x) ~ 1e-4 of R''; the Merson error at rtol
+        // 1e-10 is far below. Tolerance 1e-3 of the scale.
+        EXPECT_NEAR(got, exact_mean, 1e-3 * scale) << "step " << step;
+        EXPECT_NEAR(field.wall_velocity()[0], l.r0 * x_dot(t1), 1e-3 * scale * dt) << "step " << step;
+        largest_end_point_gap = std::max(largest_end_point_gap, std::abs(exact_mean - l.r0 * x_ddot(t1)));
+        // A cell without bubbles has none.
+        EXPECT_EQ(field.step_mean_wall_acceleration()[1], 0.0);
+      });
+  EXPECT_GT(largest_end_point_gap, 0.1 * scale) << "the mean must differ from the end point's R'' here";
+
+  // Consistent with the recorded velocity: R'(t) + mean dt = R'(t + dt) to
+  // rounding, over a strong drive too (0.1 MPa tension then compression,
+  // which takes many sub-steps per acoustic step).
+  BubbleField strong(settings_of(spec), {3e10});
+  double before = strong.wall_velocity()[0];
+  drive_field(
+      strong, dt, 40, [&](std::size_t, double t) { return t < 10 * dt ? -0.1e6 : 0.1e6; }, 1,
+      [&](std::int64_t step, const std::vector<double>&) {
+        const double after = strong.wall_velocity()[0];
+        const double mean = strong.step_mean_wall_acceleration()[0];
+        EXPECT_NEAR(before + mean * dt, after, 1e-12 * std::max(1.0, std::abs(after))) << "step " << step;
+        before = after;
+      });
+}
+
 // ---------------------------------------------------------------------------
 // Cost.
 
