@@ -137,7 +137,8 @@ std::vector<std::string> split(const std::string& joined) {
   return out;
 }
 
-constexpr const char* kTraceNames[] = {"time", "wall_velocity", "velocity_r", "velocity_z"};
+constexpr const char* kTraceNames[] = {"time", "wall_velocity", "wall_acceleration", "velocity_r", "velocity_z"};
+constexpr int kTraceColumns = sizeof(kTraceNames) / sizeof(kTraceNames[0]);
 
 void write_record(const fs::path& path, const std::string& key, const AcousticStageRecord& r) {
   const Context ctx{"acoustic cache " + path.string()};
@@ -169,8 +170,10 @@ void write_record(const fs::path& path, const std::string& key, const AcousticSt
 
   Handle traces = make_group(ctx, root, "traces");
   const std::vector<std::vector<double>>* columns[] = {&r.trace_time_s, &r.trace_wall_velocity_m_s,
-                                                       &r.trace_velocity_r_m_s, &r.trace_velocity_z_m_s};
-  for (int c = 0; c < 4; ++c) {
+                                                       &r.trace_wall_acceleration_m_s2, &r.trace_velocity_r_m_s,
+                                                       &r.trace_velocity_z_m_s};
+  static_assert(sizeof(columns) / sizeof(columns[0]) == kTraceColumns);
+  for (int c = 0; c < kTraceColumns; ++c) {
     Handle g = make_group(ctx, traces.get(), kTraceNames[c]);
     for (std::size_t p = 0; p < columns[c]->size(); ++p) write_doubles(ctx, g.get(), std::to_string(p), (*columns[c])[p]);
   }
@@ -233,11 +236,21 @@ std::optional<AcousticStageRecord> read_record(const fs::path& path, const std::
   r.field_grid_z_m = read_doubles(ctx, root, "field_grid_z_m");
   Handle traces = open_group(ctx, root, "traces");
   std::vector<std::vector<double>>* columns[] = {&r.trace_time_s, &r.trace_wall_velocity_m_s,
-                                                 &r.trace_velocity_r_m_s, &r.trace_velocity_z_m_s};
-  for (int c = 0; c < 4; ++c) {
+                                                 &r.trace_wall_acceleration_m_s2, &r.trace_velocity_r_m_s,
+                                                 &r.trace_velocity_z_m_s};
+  static_assert(sizeof(columns) / sizeof(columns[0]) == kTraceColumns);
+  for (int c = 0; c < kTraceColumns; ++c) {
     Handle g = open_group(ctx, traces.get(), kTraceNames[c]);
     for (std::size_t p = 0, n = numbered_members(g.get()); p < n; ++p)
       columns[c]->push_back(read_doubles(ctx, g.get(), std::to_string(p)));
+  }
+  // Every column holds one series per trace point, each one value per
+  // sample: a record that does not is damaged (the DEM would refuse it
+  // later with a less helpful message).
+  for (int c = 1; c < kTraceColumns; ++c) {
+    bool same = columns[c]->size() == r.trace_time_s.size();
+    for (std::size_t p = 0; same && p < r.trace_time_s.size(); ++p) same = (*columns[c])[p].size() == r.trace_time_s[p].size();
+    if (!same) throw std::runtime_error(ctx.what + ": malformed traces/" + kTraceNames[c]);
   }
   Handle report = open_group(ctx, root, "report");
   r.warnings = split(read_bytes(ctx, report.get(), "warnings"));

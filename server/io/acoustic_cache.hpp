@@ -30,7 +30,9 @@
 namespace sonodem::io {
 
 // Bump when the acoustic stage's results change for the same inputs.
-inline constexpr const char* kAcousticStageVersion = "sonodem-acoustic-2";
+// 3: the traces carry the bubble integrator's step-mean wall acceleration
+// (traces/wall_acceleration) and the stage writes cluster_NNNN/pulse_acceleration.
+inline constexpr const char* kAcousticStageVersion = "sonodem-acoustic-3";
 
 // The key of a validated scene (every default explicit, see
 // scene_codec.hpp's PreparedScene::validated).

@@ -2,10 +2,47 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <stdexcept>
+#include <string_view>
+
 #include "io/hdf5_result_reader.hpp"
 #include "plan/scene_caps.hpp"
 
 namespace sonodem::io {
+namespace {
+
+struct TraceAccelerationMismatch : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// A coupled job writes, beside each cluster's pulse_velocity, the bubble
+// integrator's step-mean wall acceleration (pulse_acceleration, same
+// times): the pulse's dU/dt taken from the bubble model rather than from
+// differencing. It comes along when the trace is a pulse_velocity and the
+// file has it (files written before it existed have none: the table then
+// has no acceleration column, which means the same as differencing);
+// any other series (the sampled wall_velocity) has none. A pulse_acceleration
+// that does not match its velocity sample for sample is a damaged file.
+std::vector<double> read_trace_acceleration(const Hdf5ResultReader& reader, const std::string& series,
+                                            const SeriesData& velocity) {
+  constexpr std::string_view kVelocity = "/pulse_velocity";
+  if (series.size() <= kVelocity.size() || !series.ends_with(kVelocity)) return {};
+  const std::string name = series.substr(0, series.size() - kVelocity.size()) + "/pulse_acceleration";
+  const auto names = reader.series_names();
+  if (std::find(names.begin(), names.end(), name) == names.end()) return {};
+  SeriesData a = reader.read_series(name);
+  if (a.unit != "m/s2") {
+    throw TraceAccelerationMismatch(fmt::format("{} has unit '{}' (expected m/s2)", name, a.unit));
+  }
+  if (a.time_s != velocity.time_s) {
+    throw TraceAccelerationMismatch(fmt::format("{} has {} samples at other times than {}'s {}", name,
+                                                a.time_s.size(), series, velocity.time_s.size()));
+  }
+  return std::move(a.value);
+}
+
+}  // namespace
 
 std::optional<FieldViolation> resolve_job_trace(v1::Scene& scene, const JobResultLocator& locate,
                                                 bool allow_result_file) {
@@ -48,6 +85,7 @@ std::optional<FieldViolation> resolve_job_trace(v1::Scene& scene, const JobResul
   }
 
   SeriesData data;
+  std::vector<double> acceleration;
   try {
     // A job's file is named without the server's data directory; a
     // result_file (`sonodem run`) as the user gave it.
@@ -63,6 +101,9 @@ std::optional<FieldViolation> resolve_job_trace(v1::Scene& scene, const JobResul
                                         total, kMaxTablePoints)};
     }
     data = reader.read_series(series);
+    acceleration = read_trace_acceleration(reader, series, data);
+  } catch (const TraceAccelerationMismatch& e) {
+    return FieldViolation{"pulse.job_trace.series", series, "a trace whose pulse_acceleration matches it", e.what()};
   } catch (const std::exception& e) {
     return FieldViolation{"pulse.job_trace.series", series, fmt::format("a series of {}", source), e.what()};
   }
@@ -77,6 +118,7 @@ std::optional<FieldViolation> resolve_job_trace(v1::Scene& scene, const JobResul
   v1::VelocityTable table;
   for (double t : data.time_s) table.add_time_s(t);
   for (double v : data.value) table.add_velocity_m_s(v);
+  for (double a : acceleration) table.add_acceleration_m_s2(a);
   table.set_source(source + ":" + series);
   *scene.mutable_pulse()->mutable_table() = std::move(table);  // replaces the job_trace (one of)
   return std::nullopt;

@@ -164,6 +164,8 @@ Scene scene_from_proto(const v1::Scene& p) {
       s.pulse.signal = Pulse::Signal::kTable;
       s.pulse.table_time_s.assign(pulse.table().time_s().begin(), pulse.table().time_s().end());
       s.pulse.table_velocity_m_s.assign(pulse.table().velocity_m_s().begin(), pulse.table().velocity_m_s().end());
+      s.pulse.table_acceleration_m_s2.assign(pulse.table().acceleration_m_s2().begin(),
+                                             pulse.table().acceleration_m_s2().end());
       break;
     case v1::Pulse::kJobTrace:  // resolved into a table before this (io/job_trace.hpp); prepare() refuses it
     case v1::Pulse::SIGNAL_NOT_SET:
@@ -302,6 +304,7 @@ v1::Scene scene_to_proto(const Scene& s) {
     case Pulse::Signal::kTable:
       for (double v : s.pulse.table_time_s) pulse->mutable_table()->add_time_s(v);
       for (double v : s.pulse.table_velocity_m_s) pulse->mutable_table()->add_velocity_m_s(v);
+      for (double a : s.pulse.table_acceleration_m_s2) pulse->mutable_table()->add_acceleration_m_s2(a);
       break;
     case Pulse::Signal::kNone: break;
   }

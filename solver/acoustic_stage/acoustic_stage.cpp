@@ -100,6 +100,7 @@ void AcousticStage::add_trace_points(const std::vector<Eigen::Vector3d>& points_
   }
   traces_.time_s.assign(points_m.size(), {});
   traces_.wall_velocity_m_s.assign(points_m.size(), {});
+  traces_.wall_acceleration_m_s2.assign(points_m.size(), {});
   traces_.velocity_r_m_s.assign(points_m.size(), {});
   traces_.velocity_z_m_s.assign(points_m.size(), {});
 }
@@ -117,8 +118,11 @@ void AcousticStage::declare_outputs(ResultSink& sink) {
     }
   }
   trace_series_.clear();
-  for (std::size_t q = first_trace_; q < probes_.size(); ++q)
+  trace_acceleration_series_.clear();
+  for (std::size_t q = first_trace_; q < probes_.size(); ++q) {
     trace_series_.push_back(sink.declare_series(probes_[q].name, "pulse_velocity", "m/s"));
+    trace_acceleration_series_.push_back(sink.declare_series(probes_[q].name, "pulse_acceleration", "m/s2"));
+  }
   if (table_point_) {
     const std::string& group = probes_.at(first_trace_ + *table_point_).name;
     table_valley_ = sink.declare_series(group, "dr_dt_valley", "m/s");
@@ -255,12 +259,25 @@ void AcousticStage::run(ResultSink& sink, RunControl& control, RunReport& report
         traces_.wall_velocity_m_s[q].push_back(probe.bubble_cell >= 0
                                          ? bubbles_->wall_velocity()[static_cast<std::size_t>(probe.bubble_cell)]
                                          : 0.0);
+        // Filled in after the step (below); 0 stays for the last sample, or
+        // when the step fails or is stopped, so every column keeps one
+        // value per sample.
+        traces_.wall_acceleration_m_s2[q].push_back(0.0);
         const acoustic::ProbeValue v = solver.probe(probe.r_m, probe.z_m);
         traces_.velocity_r_m_s[q].push_back(v.velocity_r_m_s);
         traces_.velocity_z_m_s[q].push_back(v.velocity_z_m_s);
       }
       if (step == steps) break;
       solver.step(bubbles_ ? &hook : nullptr);
+      // The step just taken is the one after the sample above: its mean
+      // d2R/dt2, from the bubble integrator's own states (BubbleField).
+      for (std::size_t q = 0; q < traces_.time_s.size(); ++q) {
+        const auto& probe = probes_[first_trace_ + q];
+        if (probe.bubble_cell >= 0) {
+          traces_.wall_acceleration_m_s2[q].back() =
+              bubbles_->step_mean_wall_acceleration()[static_cast<std::size_t>(probe.bubble_cell)];
+        }
+      }
       // A stop is honoured after every step (an atomic load; with violent
       // collapses one step can take long), the finiteness check and
       // progress every 64.
@@ -324,7 +341,9 @@ void AcousticStage::run(ResultSink& sink, RunControl& control, RunReport& report
     }
   }
   for (std::size_t q = 0; q < trace_series_.size() && q < traces_.time_s.size(); ++q) {
-    if (!traces_.time_s[q].empty()) sink.append(trace_series_[q], traces_.time_s[q], traces_.wall_velocity_m_s[q]);
+    if (traces_.time_s[q].empty()) continue;
+    sink.append(trace_series_[q], traces_.time_s[q], traces_.wall_velocity_m_s[q]);
+    sink.append(trace_acceleration_series_[q], traces_.time_s[q], traces_.wall_acceleration_m_s2[q]);
   }
   if (table_point_ && !traces_.time_s.empty()) {
     // Wiggles below 1% of the trace's range are not valleys or peaks.

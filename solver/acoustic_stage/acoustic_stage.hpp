@@ -40,6 +40,11 @@ class AcousticStage final : public Stage, public ClusterTraceSource {
   // After run(): per point, the time and dR/dt of every acoustic step.
   const std::vector<std::vector<double>>& trace_time_s() const { return traces_.time_s; }
   const std::vector<std::vector<double>>& trace_wall_velocity_m_s() const { return traces_.wall_velocity_m_s; }
+  // The bubble integrator's mean d2R/dt2 over the step after each sample
+  // (ClusterTraces; the last sample's is 0).
+  const std::vector<std::vector<double>>& trace_wall_acceleration_m_s2() const {
+    return traces_.wall_acceleration_m_s2;
+  }
   // The acoustic velocity there, every acoustic step (v_r, v_z).
   const std::vector<std::vector<double>>& trace_velocity_r_m_s() const { return traces_.velocity_r_m_s; }
   const std::vector<std::vector<double>>& trace_velocity_z_m_s() const { return traces_.velocity_z_m_s; }
@@ -84,8 +89,10 @@ class AcousticStage final : public Stage, public ClusterTraceSource {
   SeriesId table_valley_ = 0, table_peak_ = 0, table_swing_ = 0;
   // Per trace point: dR/dt at every acoustic step, the pulse its cluster's
   // DEM follows (the sampled wall_velocity misses the collapse spikes), so
-  // another job can take it as its pulse (pulse.job_trace).
+  // another job can take it as its pulse (pulse.job_trace), and beside it
+  // the step-mean d2R/dt2 (pulse_acceleration), the pulse's dU/dt.
   std::vector<SeriesId> trace_series_;
+  std::vector<SeriesId> trace_acceleration_series_;
   SeriesId field_pressure_ = 0, field_radius_ = 0, field_void_ = 0, field_mach_ = 0;
 };
 

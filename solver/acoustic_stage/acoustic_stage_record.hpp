@@ -44,8 +44,8 @@ struct AcousticStageRecord {
   std::vector<RecordedField> fields;
   std::vector<double> field_grid_r_m, field_grid_z_m;
   // Per trace point (cluster), every acoustic step.
-  std::vector<std::vector<double>> trace_time_s, trace_wall_velocity_m_s, trace_velocity_r_m_s,
-      trace_velocity_z_m_s;
+  std::vector<std::vector<double>> trace_time_s, trace_wall_velocity_m_s, trace_wall_acceleration_m_s2,
+      trace_velocity_r_m_s, trace_velocity_z_m_s;
   // What the stage added to the run report.
   std::vector<std::string> warnings;
   std::map<std::string, double> summary;

@@ -27,6 +27,7 @@ void RecordingAcousticStage::run(StageContext& context) {
   const ClusterTraces& traces = stage_->cluster_traces();
   record.trace_time_s = traces.time_s;
   record.trace_wall_velocity_m_s = traces.wall_velocity_m_s;
+  record.trace_wall_acceleration_m_s2 = traces.wall_acceleration_m_s2;
   record.trace_velocity_r_m_s = traces.velocity_r_m_s;
   record.trace_velocity_z_m_s = traces.velocity_z_m_s;
   record.warnings = report.warnings;
@@ -40,6 +41,7 @@ void RecordingAcousticStage::run(StageContext& context) {
 AcousticReplayStage::AcousticReplayStage(AcousticStageRecord record) : record_(std::move(record)), replay_(record_) {
   traces_.time_s = record_.trace_time_s;
   traces_.wall_velocity_m_s = record_.trace_wall_velocity_m_s;
+  traces_.wall_acceleration_m_s2 = record_.trace_wall_acceleration_m_s2;
   traces_.velocity_r_m_s = record_.trace_velocity_r_m_s;
   traces_.velocity_z_m_s = record_.trace_velocity_z_m_s;
 }

@@ -7,7 +7,9 @@ namespace sonodem::dem {
 namespace {
 
 PulseSignal make_signal(const Pulse& pulse) {
-  if (pulse.signal == Pulse::Signal::kTable) return PulseSignal::table(pulse.table_time_s, pulse.table_velocity_m_s);
+  if (pulse.signal == Pulse::Signal::kTable) {
+    return PulseSignal::table(pulse.table_time_s, pulse.table_velocity_m_s, pulse.table_acceleration_m_s2);
+  }
   return PulseSignal::constant(pulse.signal == Pulse::Signal::kConstant ? pulse.constant_velocity_m_s : 0.0);
 }
 

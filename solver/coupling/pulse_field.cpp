@@ -17,14 +17,19 @@ PulseSignal PulseSignal::constant(double velocity_m_s) {
   return s;
 }
 
-PulseSignal PulseSignal::table(std::vector<double> time_s, std::vector<double> velocity_m_s) {
+PulseSignal PulseSignal::table(std::vector<double> time_s, std::vector<double> velocity_m_s,
+                               std::vector<double> acceleration_m_s2) {
   if (time_s.empty()) throw std::invalid_argument("pulse.table: no points");
   if (time_s.size() != velocity_m_s.size()) {
     throw std::invalid_argument("pulse.table: time_s and velocity_m_s differ in length");
   }
+  if (!acceleration_m_s2.empty() && acceleration_m_s2.size() != time_s.size()) {
+    throw std::invalid_argument("pulse.table: acceleration_m_s2 must be empty or as long as time_s");
+  }
   const auto not_finite = [](double v) { return !std::isfinite(v); };
   if (std::any_of(time_s.begin(), time_s.end(), not_finite) ||
-      std::any_of(velocity_m_s.begin(), velocity_m_s.end(), not_finite)) {
+      std::any_of(velocity_m_s.begin(), velocity_m_s.end(), not_finite) ||
+      std::any_of(acceleration_m_s2.begin(), acceleration_m_s2.end(), not_finite)) {
     throw std::invalid_argument("pulse.table: values must be finite");
   }
   if (std::adjacent_find(time_s.begin(), time_s.end(), [](double a, double b) { return !(a < b); }) !=
@@ -34,6 +39,7 @@ PulseSignal PulseSignal::table(std::vector<double> time_s, std::vector<double> v
   PulseSignal s;
   s.time_s_ = std::move(time_s);
   s.velocity_m_s_ = std::move(velocity_m_s);
+  s.acceleration_m_s2_ = std::move(acceleration_m_s2);
   return s;
 }
 
@@ -47,7 +53,9 @@ PulseSignal::Value PulseSignal::at(double time_s) const {
   const double t0 = time_s_[i - 1];
   const double u0 = velocity_m_s_[i - 1];
   const double slope = (velocity_m_s_[i] - u0) / (time_s_[i] - t0);
-  return {u0 + slope * (time_s - t0), slope};
+  // The velocity is the interpolant either way (what drag sees); only the
+  // rate comes from the column when there is one.
+  return {u0 + slope * (time_s - t0), acceleration_m_s2_.empty() ? slope : acceleration_m_s2_[i - 1]};
 }
 
 PulseField::PulseField(const Eigen::Vector3d& centre_m, double bubble_radius_m, PulseSignal signal,

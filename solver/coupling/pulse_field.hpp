@@ -35,10 +35,18 @@ namespace sonodem::dem {
 
 // U(t) of the pulse: a constant, or a table of (time_s, velocity_m_s)
 // interpolated linearly and held at its first and last value outside it
-// (dU/dt = 0 there; at a table point, the slope of the segment that
-// starts there). Constructors throw std::invalid_argument on non-finite
-// values, an empty table, lengths that differ or times not strictly
-// increasing.
+// (dU/dt = 0 there). Between table points i and i + 1 (t_i <= t < t_i+1):
+//   U(t)    = U_i + (U_i+1 - U_i) (t - t_i) / (t_i+1 - t_i),
+//   dU/dt   = a_i               when the table has an acceleration column,
+//           = (U_i+1 - U_i) / (t_i+1 - t_i)   without one (the slope of the
+//             interpolant: what differencing the series gives).
+// a_i is the MEAN dU/dt over [t_i, t_i+1) (the bubble integrator's step
+// mean, ClusterTraces::wall_acceleration_m_s2); the last point's is never
+// used. With a_i from a trace of the same sampling both rates agree to
+// rounding; the column matters when it comes from the bubble model while
+// the velocities were resampled, or from a closed form. Constructors throw
+// std::invalid_argument on non-finite values, an empty table, lengths that
+// differ or times not strictly increasing.
 class PulseSignal {
  public:
   struct Value {
@@ -47,7 +55,9 @@ class PulseSignal {
   };
 
   static PulseSignal constant(double velocity_m_s);
-  static PulseSignal table(std::vector<double> time_s, std::vector<double> velocity_m_s);
+  // acceleration_m_s2: empty (dU/dt from the interpolant) or one per point.
+  static PulseSignal table(std::vector<double> time_s, std::vector<double> velocity_m_s,
+                           std::vector<double> acceleration_m_s2 = {});
 
   Value at(double time_s) const;
   double velocity(double time_s) const { return at(time_s).velocity_m_s; }
@@ -56,6 +66,7 @@ class PulseSignal {
   PulseSignal() = default;
   std::vector<double> time_s_;      // empty: constant
   std::vector<double> velocity_m_s_;  // one value when constant
+  std::vector<double> acceleration_m_s2_;  // empty: the interpolant's slope
 };
 
 class PulseField {

@@ -118,8 +118,10 @@ DemStage::DemStage(const Scene& scene, const EffectPlan& plan, const StopRequest
 }
 
 void DemStage::set_pulse_traces(const std::vector<std::vector<double>>& time_s,
-                                const std::vector<std::vector<double>>& velocity_m_s) {
-  if (time_s.size() != clusters_.size() || velocity_m_s.size() != clusters_.size()) {
+                                const std::vector<std::vector<double>>& velocity_m_s,
+                                const std::vector<std::vector<double>>& acceleration_m_s2) {
+  if (time_s.size() != clusters_.size() || velocity_m_s.size() != clusters_.size() ||
+      (!acceleration_m_s2.empty() && acceleration_m_s2.size() != clusters_.size())) {
     throw std::invalid_argument(fmt::format("DEM: {} pulse traces for {} clusters", time_s.size(), clusters_.size()));
   }
   traces_.clear();
@@ -136,7 +138,8 @@ void DemStage::set_pulse_traces(const std::vector<std::vector<double>>& time_s,
       path += 0.5 * (std::abs(velocity_m_s[c][k]) + std::abs(velocity_m_s[c][k - 1])) * (time_s[c][k] - time_s[c][k - 1]);
     }
     mean_speed.push_back(path / scene_.end_time_s);
-    traces_.push_back(PulseSignal::table(time_s[c], velocity_m_s[c]));
+    traces_.push_back(PulseSignal::table(time_s[c], velocity_m_s[c],
+                                         acceleration_m_s2.empty() ? std::vector<double>{} : acceleration_m_s2[c]));
   }
   build_systems(mean_speed);
 }
@@ -202,7 +205,7 @@ void DemStage::build_systems(const std::vector<double>& pulse_speed_m_s) {
 }
 
 void DemStage::follow_traces(const ClusterTraces& traces) {
-  set_pulse_traces(traces.time_s, traces.wall_velocity_m_s);
+  set_pulse_traces(traces.time_s, traces.wall_velocity_m_s, traces.wall_acceleration_m_s2);
   if (!fluid_forces_.has(FluidForce::kAcousticFlow)) return;
   // The cluster frame's x is the radial direction of a centre at x > 0
   // (and v_r vanishes on the axis); its y is the crucible's z.

@@ -39,8 +39,11 @@ class DemStage final : public Stage {
   explicit DemStage(const Scene& scene);
   // The coupled scene: each cluster's pulse is the dR/dt trace of the
   // acoustic cell holding its centre (cluster order), replacing scene.pulse.
+  // acceleration_m_s2: per cluster the bubble integrator's step-mean d2R/dt2
+  // (ClusterTraces), the pulse's dU/dt; empty: the trace's slope.
   void set_pulse_traces(const std::vector<std::vector<double>>& time_s,
-                        const std::vector<std::vector<double>>& velocity_m_s);
+                        const std::vector<std::vector<double>>& velocity_m_s,
+                        const std::vector<std::vector<double>>& acceleration_m_s2 = {});
   // The effect "acoustic_flow": the acoustic velocity at each cluster's
   // centre (cluster frame x, y), added to its pulse's flow.
   void set_acoustic_flow_traces(std::vector<AcousticFlowTrace> traces) { acoustic_flow_ = std::move(traces); }

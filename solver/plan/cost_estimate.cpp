@@ -111,15 +111,17 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
       // the largest Mach number, the cell pressures of the step, and the
       // integrator's stages: 22 doubles as measured (peak RSS of a 1e6-cell
       // run, tests/unit/test_job_limits_measured.cpp; 14 counted by hand
-      // fell 35% short).
-      e.memory_bytes += static_cast<double>(e.acoustic_cells) * 8.0 * 22.0;
+      // fell 35% short), and 2 more for the step-mean d2R/dt2
+      // (double-buffered, not re-measured).
+      e.memory_bytes += static_cast<double>(e.acoustic_cells) * 8.0 * 24.0;
       e.notes.push_back("bubble sub-steps are rough: a violent collapse takes thousands per acoustic step, a quiet "
                         "cell one");
     }
     e.memory_bytes += static_cast<double>(e.acoustic_cells) * 8.0 * 2.0;  // p_start/p_end of the source protocol
     // Output of the stage: each probe (and each cluster's trace point in a
     // coupled scene) 3 series, 7 with bubbles, at probe_samples_per_period
-    // of the sonotrode; a trace point's pulse_velocity at every step; the
+    // of the sonotrode; a trace point's pulse_velocity and pulse_acceleration
+    // at every step; the
     // field snapshots (pressure; with bubbles also radius and void fraction).
     const double probe_samples =
         std::floor(end * scene.outputs.probe_samples_per_period * scene.sonotrode.frequency_hz) + 2;
@@ -131,7 +133,7 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
       const double clusters = c.centres_m.empty() ? static_cast<double>(c.grid.rows) * c.grid.columns
                                                   : static_cast<double>(c.centres_m.size());
       points += clusters;
-      stage_output += clusters * series_bytes(static_cast<double>(e.acoustic_steps) + 1);
+      stage_output += 2.0 * clusters * series_bytes(static_cast<double>(e.acoustic_steps) + 1);
     }
     stage_output += points * series_per_point * series_bytes(probe_samples);
     e.field_frame_bytes = static_cast<double>(scene.outputs.field_snapshot_times_s.size()) *

@@ -97,6 +97,7 @@ FieldViolations check_scene_caps(const Scene& s) {
 
   cap_table(out, "drive.table", s.drive.table.time_s.size(), s.drive.table.pressure_pa.size(), "pressure_pa");
   cap_table(out, "pulse.table", s.pulse.table_time_s.size(), s.pulse.table_velocity_m_s.size(), "velocity_m_s");
+  cap_size(out, "pulse.table.acceleration_m_s2", s.pulse.table_acceleration_m_s2.size(), kMaxTablePoints, "points");
   cap_size(out, "outputs.snapshot_times_s", s.outputs.snapshot_times_s.size(), kMaxSnapshotTimes, "times");
   cap_size(out, "outputs.field_snapshot_times_s", s.outputs.field_snapshot_times_s.size(), kMaxFieldSnapshotTimes,
            "times");

@@ -90,6 +90,31 @@ void check_table(FieldViolations& out, const std::string& field, const std::vect
   }
 }
 
+// pulse.table.acceleration_m_s2: optional; when given, one finite value per
+// time_s within +-kMaxPulseAccelerationM_S2. A collapse moves the wall by a
+// few hundred m/s within one acoustic step of ~10-100 ns (step means up to
+// ~1e10 m/s2); the bound leaves three decades above that and refuses only
+// values no bubble produces.
+constexpr double kMaxPulseAccelerationM_S2 = 1e13;
+
+void check_pulse_acceleration(FieldViolations& out, const Pulse& p) {
+  const auto& a = p.table_acceleration_m_s2;
+  if (a.empty()) return;
+  if (a.size() != p.table_time_s.size()) {
+    out.push_back({"pulse.table.acceleration_m_s2", fmt::format("{} values", a.size()),
+                   fmt::format("none, or {} values (one per time_s)", p.table_time_s.size()), "equal lengths"});
+    return;
+  }
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!(std::abs(a[i]) <= kMaxPulseAccelerationM_S2)) {
+      out.push_back({fmt::format("pulse.table.acceleration_m_s2[{}]", i), text(a[i]),
+                     fmt::format("[-{:g}, {:g}]", kMaxPulseAccelerationM_S2, kMaxPulseAccelerationM_S2),
+                     "the mean dU/dt over [time_s[i], time_s[i+1])"});
+      return;
+    }
+  }
+}
+
 // The largest stable DEM step, as a fraction of the Rayleigh time: the
 // velocity-Verlet contact oscillation stays resolved below it (Thornton's
 // usual 0.2-0.4 band; above, stiff impacts blow up).
@@ -144,6 +169,7 @@ void check_dem(const Scene& s, FieldViolations& out) {
     check_range(out, "pulse.constant_velocity_m_s", s.pulse.constant_velocity_m_s, -1e4, 1e4);
   } else if (s.pulse.signal == Pulse::Signal::kTable) {
     check_table(out, "pulse.table", s.pulse.table_time_s, s.pulse.table_velocity_m_s, "velocity_m_s", 1e4);
+    check_pulse_acceleration(out, s.pulse);
   }
   check_range(out, "pulse.bubble_radius_m", s.pulse.bubble_radius_m, 1e-9, 1.0);
 

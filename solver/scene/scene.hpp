@@ -128,6 +128,9 @@ struct Pulse {
   Signal signal = Signal::kNone;
   double constant_velocity_m_s = 0;
   std::vector<double> table_time_s, table_velocity_m_s;
+  // Optional: the mean dU/dt over [t_i, t_i+1) per point (empty: the slope
+  // of the velocity's linear interpolant; coupling/pulse_field.hpp).
+  std::vector<double> table_acceleration_m_s2;
   double bubble_radius_m = kUnset;  // -> bubbles.equilibrium_radius_m
 };
 

@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <memory>
+#include <utility>
+#include <vector>
 
 #include "run/simulation.hpp"
 #include "plan/validation.hpp"
@@ -144,6 +148,141 @@ TEST(CoupledScene, TheAcousticFlowActsOnTheClustersWhenAskedFor) {
   const auto problems = prepare_scene(prescribed);
   ASSERT_EQ(problems.size(), 1u);
   EXPECT_EQ(problems[0].value, "acoustic_flow");
+}
+
+// A trace's samples as a pulse table, every interval split at its midpoint
+// (velocity: the linear interpolant there; acceleration: the interval's
+// step mean for both halves, the mean over each half being unknown).
+void resample_at_half_step(const std::vector<double>& t, const std::vector<double>& v, const std::vector<double>& a,
+                           Pulse& pulse) {
+  pulse.signal = Pulse::Signal::kTable;
+  pulse.table_time_s.clear();
+  pulse.table_velocity_m_s.clear();
+  pulse.table_acceleration_m_s2.clear();
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    pulse.table_time_s.push_back(t[k]);
+    pulse.table_velocity_m_s.push_back(v[k]);
+    pulse.table_acceleration_m_s2.push_back(a[k]);
+    if (k + 1 == t.size()) break;
+    pulse.table_time_s.push_back(0.5 * (t[k] + t[k + 1]));
+    pulse.table_velocity_m_s.push_back(0.5 * (v[k] + v[k + 1]));
+    pulse.table_acceleration_m_s2.push_back(a[k]);
+  }
+}
+
+TEST(CoupledScene, ATraceResampledAtHalfTheAcousticStepGivesTheSameDemOutcome) {
+  // The pulse's dU/dt is the bubble integrator's step mean, written next to
+  // the trace (pulse_acceleration). Fed back as a pulse table at the
+  // acoustic step, or resampled at half of it, the DEM must come out the
+  // same as in the coupled run: the pressure-gradient force follows the
+  // bubble model, not the trace's sampling.
+  Scene coupled = small_coupled_scene();
+  coupled.clusters.grid.rows = 1;  // one cluster: one pulse, as a table gives
+  coupled.effects.fluid_forces = {"drag", "pressure_gradient"};
+  coupled.outputs.snapshot_times_s = {coupled.end_time_s};
+  Scene replay = coupled;
+  ASSERT_TRUE(prepare_scene(coupled).empty());
+  test_support::MemorySink a;
+  RunControl control;
+  control.threads = 2;
+  run_simulation(coupled, a, control);
+  const auto& t = a.times("cluster_0001/pulse_velocity");
+  const auto& v = a.values("cluster_0001/pulse_velocity");
+  const auto& acc = a.values("cluster_0001/pulse_acceleration");
+  ASSERT_GT(t.size(), 10u);
+  ASSERT_EQ(a.times("cluster_0001/pulse_acceleration"), t);
+  // Consistent with the recorded velocity: v_k + a_k (t_k+1 - t_k) = v_k+1
+  // to rounding (1e-9 of the trace's largest speed); the last is 0.
+  double speed = 0, largest_rate = 0;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    speed = std::max(speed, std::abs(v[k]));
+    largest_rate = std::max(largest_rate, std::abs(acc[k]));
+  }
+  ASSERT_GT(speed, 0.0);
+  for (std::size_t k = 0; k + 1 < t.size(); ++k) {
+    EXPECT_NEAR(v[k] + acc[k] * (t[k + 1] - t[k]), v[k + 1], 1e-9 * speed) << "sample " << k;
+  }
+  EXPECT_EQ(acc.back(), 0.0);
+
+  replay.effects.acoustic = "off";
+  replay.effects.bubbles = "off";
+  const auto dem_outcome = [&](Pulse pulse) {
+    Scene s = replay;
+    s.pulse = std::move(pulse);
+    s.pulse.bubble_radius_m = coupled.pulse.bubble_radius_m;  // the same core
+    const auto violations = prepare_scene(s);
+    EXPECT_TRUE(violations.empty()) << violations.front().field;
+    auto sink = std::make_unique<test_support::MemorySink>();
+    RunControl c;
+    c.threads = 2;
+    run_simulation(s, *sink, c);
+    return sink;
+  };
+  Pulse same;
+  same.signal = Pulse::Signal::kTable;
+  same.table_time_s = t;
+  same.table_velocity_m_s = v;
+  same.table_acceleration_m_s2 = acc;
+  Pulse half;
+  resample_at_half_step(t, v, acc, half);
+  ASSERT_EQ(half.table_time_s.size(), 2 * t.size() - 1);
+  Pulse no_pressure_gradient = same;  // Du/Dt = 0: must differ
+  std::fill(no_pressure_gradient.table_acceleration_m_s2.begin(), no_pressure_gradient.table_acceleration_m_s2.end(),
+            0.0);
+
+  const auto final_velocities = [](const test_support::MemorySink& s) {
+    const auto& f = s.frames("cluster_0001/velocity");
+    const auto last = f.frame(f.frame_count() - 1);
+    return std::vector<double>(last.begin(), last.end());
+  };
+  const std::vector<double> reference = final_velocities(a);
+  double particle_speed = 0;
+  for (double x : reference) particle_speed = std::max(particle_speed, std::abs(x));
+  ASSERT_GT(particle_speed, 0.0);
+  const auto largest_gap = [&](const std::vector<double>& other) {
+    double gap = 0;
+    for (std::size_t k = 0; k < reference.size(); ++k) gap = std::max(gap, std::abs(other[k] - reference[k]));
+    return gap;
+  };
+  const auto& d_ref = a.values("cluster_0001/d_agg");
+  const auto largest_d_agg_gap = [&](const test_support::MemorySink& s) {
+    const auto& d = s.values("cluster_0001/d_agg");
+    EXPECT_EQ(d.size(), d_ref.size());
+    double gap = 0;
+    for (std::size_t k = 0; k < std::min(d.size(), d_ref.size()); ++k) {
+      gap = std::max(gap, std::abs(d[k] - d_ref[k]) / std::max(1.0, std::abs(d_ref[k])));
+    }
+    return gap;
+  };
+  const auto same_run = dem_outcome(same);
+  const auto half_run = dem_outcome(half);
+  const auto without = dem_outcome(no_pressure_gradient);
+  std::printf("  trace: %zu samples, |U| <= %.3g m/s, |dU/dt| <= %.3g m/s2; final D_agg %.6g, %g subclusters; "
+              "particles <= %.3g m/s\n",
+              t.size(), speed, largest_rate, d_ref.back(), a.values("cluster_0001/subclusters").back(), particle_speed);
+  for (const auto& [label, run] : {std::pair{"at the acoustic step", same_run.get()},
+                                   std::pair{"at half of it", half_run.get()}, std::pair{"without Du/Dt", without.get()}}) {
+    std::printf("  %s: D_agg %.3g relative, velocities %.3g of the fastest apart\n", label, largest_d_agg_gap(*run),
+                largest_gap(final_velocities(*run)) / particle_speed);
+  }
+  // The same trace as a table: the same numbers in the same operations but
+  // for the time differences (t_k+1 - t_k against the acoustic dt), so the
+  // DEM agrees to the regression tolerance.
+  EXPECT_LE(largest_d_agg_gap(*same_run), 1e-9);
+  EXPECT_LE(largest_gap(final_velocities(*same_run)), 1e-9 * particle_speed);
+  // Resampled at half the step: the same piecewise-linear U and piecewise-
+  // constant dU/dt, its midpoints rounded once. Here a collapse under the
+  // cluster (|U| up to ~330 m/s) breaks it into single particles (D_agg
+  // from 3.2 to ~25.6), and a breakup amplifies a rounding-level change of
+  // when a contact lets go: seen 4e-8 relative in D_agg, 2e-6 of the
+  // fastest particle's speed. Tolerances 1e-6 and 2e-5: far below what
+  // dropping Du/Dt changes (0.7 and 0.8 of the same scales).
+  EXPECT_EQ(half_run->values("cluster_0001/subclusters"), a.values("cluster_0001/subclusters"));
+  EXPECT_LE(largest_d_agg_gap(*half_run), 1e-6);
+  EXPECT_LE(largest_gap(final_velocities(*half_run)), 2e-5 * particle_speed);
+  // The check can fail: without the bubble's acceleration (Du/Dt = 0) the
+  // pressure-gradient force is gone and the outcome moves far more.
+  EXPECT_GT(largest_d_agg_gap(*without), 0.1);
 }
 
 TEST(CoupledScene, APrescribedPulseAndTheAcousticStageAreRefusedTogether) {

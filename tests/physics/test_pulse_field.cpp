@@ -11,9 +11,12 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include "coupling/pulse_field.hpp"
 #include "support/paper_particle_constants.hpp"
@@ -54,6 +57,85 @@ TEST(PulseSignal, TableInterpolatesAndHoldsEnds) {
   EXPECT_THROW(dem::PulseSignal::table({0.0, 0.0}, {1.0, 2.0}), std::invalid_argument);
   EXPECT_THROW(dem::PulseSignal::table({0.0, 1.0}, {1.0}), std::invalid_argument);
   EXPECT_THROW(dem::PulseSignal::table({}, {}), std::invalid_argument);
+}
+
+TEST(PulseSignal, AnAccelerationColumnGivesTheRateAndLeavesTheVelocity) {
+  // The column is the mean dU/dt over [t_i, t_i+1): used as the rate there,
+  // even where it disagrees with the velocities' slope (here 0); the
+  // velocity is the linear interpolant either way, held with rate 0
+  // outside the table (the last point's value is never used).
+  const auto s = dem::PulseSignal::table({0.0, 1e-6, 2e-6}, {1.0, 1.0, 1.0}, {5.0, -3.0, 7.0});
+  EXPECT_EQ(s.at(0.0).rate_m_s2, 5.0);
+  EXPECT_EQ(s.at(0.5e-6).rate_m_s2, 5.0);
+  EXPECT_EQ(s.at(1e-6).rate_m_s2, -3.0);
+  EXPECT_EQ(s.at(1.5e-6).rate_m_s2, -3.0);
+  EXPECT_EQ(s.at(2e-6).rate_m_s2, 0.0);
+  EXPECT_EQ(s.at(-1.0).rate_m_s2, 0.0);
+  EXPECT_EQ(s.at(0.5e-6).velocity_m_s, 1.0);
+  // Without the column: the slope of the interpolant, as before.
+  const auto plain = dem::PulseSignal::table({0.0, 1e-6, 2e-6}, {1.0, 1.0, 1.0});
+  EXPECT_EQ(plain.at(0.5e-6).rate_m_s2, 0.0);
+  EXPECT_THROW(dem::PulseSignal::table({0.0, 1.0}, {1.0, 2.0}, {1.0}), std::invalid_argument);
+  EXPECT_THROW(dem::PulseSignal::table({0.0, 1.0}, {1.0, 2.0}, {1.0, std::nan("")}), std::invalid_argument);
+}
+
+TEST(PulseField, MaterialDerivativeMatchesAClosedFormPulse) {
+  // A bubble wall R(t) = R0 + A sin(w t): U = dR/dt = A w cos(w t) and
+  // dU/dt = -A w^2 sin(w t), exact. The table holds U at t_i = i h and, as
+  // its acceleration column, the exact mean of dU/dt over [t_i, t_i+1),
+  // (U(t_i+1) - U(t_i)) / h from the closed form (what the bubble
+  // integrator records for its step). The field's Dv/Dt is compared with
+  // the closed form U'(t) q - 2 (U(t) q)^2 / r (q = (a/r)^2 beyond the core;
+  // U'(t) inside) at the intervals' midpoints.
+  constexpr double kPi = std::numbers::pi;
+  const double amplitude = 20e-6, w = 2 * kPi * 1e5;  // |U| <= 12.6 m/s, |U'| <= 7.9e6 m/s2
+  const double period = 2 * kPi / w, h = period / 64;
+  const auto U = [&](double t) { return amplitude * w * std::cos(w * t); };
+  const auto dU = [&](double t) { return -amplitude * w * w * std::sin(w * t); };
+  std::vector<double> time, velocity, acceleration;
+  for (int i = 0; i <= 128; ++i) {
+    time.push_back(i * h);
+    velocity.push_back(U(i * h));
+  }
+  for (int i = 0; i < 128; ++i) acceleration.push_back((velocity[i + 1] - velocity[i]) / h);
+  acceleration.push_back(0.0);
+  const auto field = test_pulse(dem::PulseSignal::table(time, velocity, acceleration));
+  const auto differenced = test_pulse(dem::PulseSignal::table(time, velocity));
+  const double a = field.core_radius_m();
+  const Vector3d dir = Vector3d(0.6, -0.48, 0.64).normalized();
+  double worst_convective_share = 0;
+  for (double r : {0.5 * a, 1.5 * a, 3.0 * a}) {
+    const Vector3d x = field.centre_m() + r * dir;
+    const double q = r <= a ? 1.0 : (a / r) * (a / r);
+    for (int i = 0; i < 128; i += 5) {
+      const double t = (i + 0.5) * h;
+      const double local = dU(t) * q;
+      const double convective = r <= a ? 0.0 : -2.0 * std::pow(U(t) * q, 2) / r;
+      const double expected = local + convective;
+      const Vector3d got = field.sample(x, t).material_derivative;
+      // The mean of U' over an interval differs from U' at its midpoint by
+      // at most |d3U/dt3| h^2 / 24 = A w^2 (w h)^2 / 24 = 4.0e-4 A w^2; the
+      // linear interpolant of U misses U(mid) by at most |U''| h^2 / 8 =
+      // 1.2e-3 A w, so U^2 by 2.4e-3 (A w)^2. Tolerance: those, rounded up.
+      const double tolerance = 5e-4 * amplitude * w * w * q + 3e-3 * 2.0 * std::pow(amplitude * w * q, 2) / r;
+      EXPECT_NEAR(got.dot(dir), expected, tolerance) << "r / a = " << r / a << ", t = " << t;
+      EXPECT_NEAR((got - got.dot(dir) * dir).norm(), 0.0, 1e-9 * amplitude * w * w) << "radial";
+      // With the column equal to the interpolant's slope (a consistent
+      // trace), differencing gives the same to rounding.
+      EXPECT_NEAR(differenced.sample(x, t).material_derivative.dot(dir), got.dot(dir), 1e-9 * amplitude * w * w);
+      if (r > a) worst_convective_share = std::max(worst_convective_share, std::abs(convective / expected));
+    }
+  }
+  // The convective part is large enough here to be checked, not lost in
+  // the tolerance: beyond the core it reaches more than 5% of Dv/Dt.
+  EXPECT_GT(worst_convective_share, 0.05);
+  // The impulse: inside the core, the field's Dv/Dt integrated over a run
+  // of whole intervals is the closed form's velocity change (to rounding):
+  // the pressure-gradient force on a particle delivers exactly rho V dU.
+  const Vector3d x = field.centre_m() + 0.5 * a * dir;
+  double integral = 0;
+  for (int i = 3; i < 70; ++i) integral += h * field.sample(x, (i + 0.5) * h).material_derivative.dot(dir);
+  EXPECT_NEAR(integral, U(70 * h) - U(3 * h), 1e-12 * amplitude * w);
 }
 
 TEST(PulseField, InverseSquareDecayBeyondCoreAndContinuityAtCore) {

@@ -180,6 +180,24 @@ TEST(Validation, ParticleSectionsNameTheFieldTheValueAndTheRange) {
            {"clusters.packing", "hcp", "one of [fcc, random]", "unknown packing"}},
           {"pulse", [](Scene& s) { s.pulse.constant_velocity_m_s = 2e4; },
            {"pulse.constant_velocity_m_s", "20000", "[-10000, 10000]", ""}},
+          // The optional acceleration column: one per point, within range.
+          {"pulse.table.acceleration_m_s2 (length)",
+           [](Scene& s) {
+             s.pulse.signal = Pulse::Signal::kTable;
+             s.pulse.table_time_s = {0.0, 5e-7};
+             s.pulse.table_velocity_m_s = {0.0, 10.0};
+             s.pulse.table_acceleration_m_s2 = {2e7};
+           },
+           {"pulse.table.acceleration_m_s2", "1 values", "none, or 2 values (one per time_s)", "equal lengths"}},
+          {"pulse.table.acceleration_m_s2 (range)",
+           [](Scene& s) {
+             s.pulse.signal = Pulse::Signal::kTable;
+             s.pulse.table_time_s = {0.0, 5e-7};
+             s.pulse.table_velocity_m_s = {0.0, 10.0};
+             s.pulse.table_acceleration_m_s2 = {2e7, -3e13};
+           },
+           {"pulse.table.acceleration_m_s2[1]", "-30000000000000", "[-1e+13, 1e+13]",
+            "the mean dU/dt over [time_s[i], time_s[i+1])"}},
           {"numerics.dem", [](Scene& s) { s.numerics.dem.skin_fraction = 0; },
            {"numerics.dem.skin_fraction", "0", "(0, 2]", ""}},
           // Its range follows from end_time_s.

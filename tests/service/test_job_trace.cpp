@@ -2,9 +2,13 @@
 // constant, a table, or another job's probe trace) can replace the acoustic
 // stage"): a coupled job's cluster_0001/pulse_velocity (dR/dt at every
 // acoustic step) drives a DEM-only job, which then reproduces the coupled
-// job's cluster exactly without any acoustics; bad references are refused
-// naming the field.
+// job's cluster exactly without any acoustics (its pulse_acceleration, the
+// bubble model's dU/dt, comes along); bad references are refused naming the
+// field.
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <vector>
 
 #include "io/scene_codec.hpp"
 #include "service/server_process.hpp"
@@ -16,7 +20,7 @@ const char* kCoupled = R"({
   "end_time_s": 1e-5,
   "bubbles": { "equilibrium_radius_m": 1e-5, "number_density_per_m3": 1e9 },
   "effects": { "acoustic": "linear", "bubbles": "rayleigh_plesset", "dem": "on", "normal_contact": "jkr",
-               "fluid_forces": ["drag"] },
+               "fluid_forces": ["drag", "pressure_gradient"] },
   "clusters": { "particle_count": 13, "grid": { "rows": 2, "columns": 1, "first_row_y_m": -0.03 } },
   "numerics": { "acoustic": { "grid_spacing_m": 0.002 } }
 })";
@@ -26,7 +30,8 @@ std::string dem_only(const std::string& job_trace) {
   return std::string(R"({
   "end_time_s": 1e-5,
   "bubbles": { "equilibrium_radius_m": 1e-5 },
-  "effects": { "bubbles": "off", "dem": "on", "normal_contact": "jkr", "fluid_forces": ["drag"] },
+  "effects": { "bubbles": "off", "dem": "on", "normal_contact": "jkr",
+               "fluid_forces": ["drag", "pressure_gradient"] },
   "clusters": { "particle_count": 13, "centres_m": [ { "x": 0, "y": -0.03, "z": 0 } ] },
   "pulse": { "job_trace": )") + job_trace + "}\n}";
 }
@@ -74,6 +79,11 @@ TEST(JobTrace, AnotherJobsTraceDrivesTheDemAloneAndReproducesTheCoupledCluster) 
   EXPECT_EQ(table.source(), first + ":cluster_0001/pulse_velocity");
   // Every acoustic step of the coupled job, both ends included.
   EXPECT_EQ(table.time_s_size(), coupled_done.summary().at("acoustic.steps") + 1);
+  // With the bubble integrator's step-mean acceleration beside it (the
+  // pressure-gradient force reads it: without it D_agg below would differ).
+  const auto acceleration = series(*stub, first, "cluster_0001/pulse_acceleration");
+  ASSERT_EQ(table.acceleration_m_s2_size(), table.time_s_size());
+  EXPECT_EQ(std::vector<double>(table.acceleration_m_s2().begin(), table.acceleration_m_s2().end()), acceleration);
   const std::string second = replay.response.job().id();
   const v1::Job done = wait_for_job(*stub, second, [](const v1::Job& j) { return j.state() >= v1::SUCCEEDED; });
   ASSERT_EQ(done.state(), v1::SUCCEEDED) << done.error().message();

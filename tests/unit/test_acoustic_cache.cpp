@@ -25,13 +25,15 @@ namespace {
 namespace fs = std::filesystem;
 
 // Two clusters on the axis under the tip, 10 us of the coupled model on a
-// coarse grid: seconds, with both stages doing real work.
+// coarse grid: seconds, with both stages doing real work. The pressure-
+// gradient force makes the DEM read the traces' step-mean acceleration, so
+// a replay that lost it would not match bit for bit.
 const char* kCoupledScene = R"({
   "end_time_s": 1e-5,
   "sonotrode": { "amplitude_m": 5e-6 },
   "bubbles": { "equilibrium_radius_m": 1e-5, "number_density_per_m3": 1e9 },
   "effects": { "acoustic": "linear", "bubbles": "rayleigh_plesset", "dem": "on",
-               "normal_contact": "jkr", "fluid_forces": ["drag", "acoustic_flow"] },
+               "normal_contact": "jkr", "fluid_forces": ["drag", "pressure_gradient", "acoustic_flow"] },
   "particles": { "surface_energy_j_m2": 0.2 },
   "clusters": { "particle_count": 13, "grid": { "rows": 2, "columns": 1, "first_row_y_m": -0.03 } },
   "numerics": { "acoustic": { "grid_spacing_m": 0.002 } },

@@ -12,6 +12,7 @@
 #include <google/protobuf/util/message_differencer.h>
 
 #include <string>
+#include <vector>
 
 #include "io/example_scenes.hpp"
 #include "io/scene_codec.hpp"
@@ -84,6 +85,24 @@ TEST(SceneCodec, EveryExampleScenePreparesToAFixedPoint) {
 TEST(SceneCodec, FieldsTheMessageLeavesOutKeepTheSolverDefaults) {
   EXPECT_EQ(io::scene_to_json(io::scene_to_proto(io::scene_from_proto(v1::Scene{}))),
             io::scene_to_json(io::scene_to_proto(Scene{})));
+}
+
+TEST(SceneCodec, ThePulseTablesAccelerationColumnIsKeptAndOptional) {
+  // pulse.table.acceleration_m_s2 reaches the solver's Scene and comes
+  // back; a table without it has none (dU/dt from the interpolant).
+  const v1::Scene with = io::parse_scene_json(
+      R"({"end_time_s": 1e-6, "pulse": {"table": {"time_s": [0, 5e-7], "velocity_m_s": [0, 10],
+          "acceleration_m_s2": [2e7, 0]}}})");
+  const Scene s = io::scene_from_proto(with);
+  EXPECT_EQ(s.pulse.table_acceleration_m_s2, (std::vector<double>{2e7, 0.0}));
+  const v1::Scene back = io::scene_to_proto(s);
+  ASSERT_EQ(back.pulse().table().acceleration_m_s2_size(), 2);
+  EXPECT_EQ(back.pulse().table().acceleration_m_s2(0), 2e7);
+  EXPECT_EQ(differences(with, back, /*partial=*/true), "");
+  const v1::Scene without =
+      io::parse_scene_json(R"({"end_time_s": 1e-6, "pulse": {"table": {"time_s": [0, 5e-7], "velocity_m_s": [0, 10]}}})");
+  EXPECT_TRUE(io::scene_from_proto(without).pulse.table_acceleration_m_s2.empty());
+  EXPECT_EQ(io::scene_to_proto(io::scene_from_proto(without)).pulse().table().acceleration_m_s2_size(), 0);
 }
 
 TEST(SceneCodec, AnUnknownFieldIsRefusedNamingIt) {
