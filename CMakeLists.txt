@@ -30,6 +30,25 @@ option(SONODEM_BUILD_BENCH "Build the benchmarks" ON)
 # and its benchmarks build and run with none of gRPC, Protobuf, HDF5, SQLite
 # or CLI11 (.ci/run builds this way too, with those packages hidden).
 option(SONODEM_SOLVER_ONLY "Build only the solver library with its physics and regression tests" OFF)
+# The libFuzzer target for scene parsing and admission (tests/fuzz,
+# deploy/run-fuzz.sh builds it in build-fuzz/). clang only: libFuzzer is
+# clang's. Debian's protobuf is built with gcc against libstdc++, which
+# clang on Debian uses too, so the two link.
+option(SONODEM_FUZZ "Build the libFuzzer target tests/fuzz/fuzz_scene.cpp (clang; sanitizers)" OFF)
+if(SONODEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SONODEM_FUZZ needs clang (CC=clang CXX=clang++); the C++ compiler is ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  if(SONODEM_SOLVER_ONLY)
+    message(FATAL_ERROR "SONODEM_FUZZ needs the scene codec (protobuf): not with SONODEM_SOLVER_ONLY")
+  endif()
+  # Undefined behaviour stops the run (otherwise UBSan prints and goes on,
+  # and libFuzzer would not keep the input).
+  set(SONODEM_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  # Anything else built in this tree links the sanitizers' runtime, as the
+  # instrumented libraries need it.
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(fmt REQUIRED)
@@ -52,6 +71,16 @@ if(NOT SONODEM_SOLVER_ONLY)
   add_subdirectory(proto)
   add_subdirectory(server)
   add_subdirectory(client_cli)
+endif()
+
+if(SONODEM_FUZZ)
+  # The code under test carries libFuzzer's coverage (fuzzer-no-link) and
+  # the sanitizers, so coverage guides the fuzzer through parsing and
+  # validation; the target itself links libFuzzer (tests/fuzz).
+  foreach(lib sonodem_solver sonodem_proto_messages sonodem_scene_codec)
+    target_compile_options(${lib} PRIVATE ${SONODEM_FUZZ_SANITIZERS} -fsanitize=fuzzer-no-link)
+  endforeach()
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(SONODEM_BUILD_BENCH)

@@ -11,21 +11,34 @@ set(HEALTH_PROTO ${GRPC_PROTO_DIR}/grpc/health/v1/health.proto)
 
 set(GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${GEN_DIR})
+# The messages (.pb.cc) and the gRPC stubs (.grpc.pb.cc) by separate
+# commands, so each output belongs to one library: sonodem_proto_messages
+# (protobuf only: what the scene codec and the fuzz target need) and
+# sonodem_proto (the stubs, gRPC).
 set(GEN_SOURCES)
+set(MESSAGE_SOURCES)
 foreach(proto ${SONODEM_PROTOS})
   get_filename_component(stem ${proto} NAME_WE)
   set(out ${GEN_DIR}/sonodem/v1/${stem})
-  list(APPEND GEN_SOURCES ${out}.pb.cc ${out}.grpc.pb.cc)
+  list(APPEND MESSAGE_SOURCES ${out}.pb.cc)
+  list(APPEND GEN_SOURCES ${out}.grpc.pb.cc)
   add_custom_command(
-    OUTPUT ${out}.pb.cc ${out}.pb.h ${out}.grpc.pb.cc ${out}.grpc.pb.h
-    COMMAND protobuf::protoc
-      --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
-      --cpp_out=${GEN_DIR} --grpc_out=${GEN_DIR}
-      --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN}
-      ${proto}
+    OUTPUT ${out}.pb.cc ${out}.pb.h
+    COMMAND protobuf::protoc --proto_path=${CMAKE_CURRENT_SOURCE_DIR} --cpp_out=${GEN_DIR} ${proto}
     DEPENDS ${proto} ${SONODEM_PROTOS}
     COMMENT "protoc ${stem}.proto")
+  add_custom_command(
+    OUTPUT ${out}.grpc.pb.cc ${out}.grpc.pb.h
+    COMMAND protobuf::protoc
+      --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
+      --grpc_out=${GEN_DIR} --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN}
+      ${proto}
+    DEPENDS ${proto} ${SONODEM_PROTOS}
+    COMMENT "protoc ${stem}.proto (gRPC stubs)")
 endforeach()
+add_library(sonodem_proto_messages STATIC ${MESSAGE_SOURCES})
+target_include_directories(sonodem_proto_messages PUBLIC ${GEN_DIR})
+target_link_libraries(sonodem_proto_messages PUBLIC protobuf::libprotobuf)
 
 # grpc.reflection.v1alpha client stubs, for the test that lists services
 # through the server's reflection.
@@ -63,7 +76,7 @@ add_custom_command(
 
 add_library(sonodem_proto STATIC ${GEN_SOURCES})
 target_include_directories(sonodem_proto PUBLIC ${GEN_DIR})
-target_link_libraries(sonodem_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+target_link_libraries(sonodem_proto PUBLIC sonodem_proto_messages gRPC::grpc++)
 
 # Kept apart: the server links gRPC's reflection library, which carries
 # its own copy of these messages; linking both would register them twice.

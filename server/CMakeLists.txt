@@ -1,10 +1,21 @@
 
 # Scene codec (proto <-> solver scene, JSON) and HDF5 result files: shared
 # by the server and the CLI's embedded run.
+# The scene codec and the estimate's message apart (protobuf messages only,
+# no HDF5 or gRPC): what scene parsing and admission need, so the fuzz
+# target (tests/fuzz) builds and instruments only that.
+set(SONODEM_SCENE_CODEC_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/io/scene_codec.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/io/cost_estimate_codec.cpp)
+add_library(sonodem_scene_codec STATIC ${SONODEM_SCENE_CODEC_SOURCES})
+target_include_directories(sonodem_scene_codec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(sonodem_scene_codec PUBLIC sonodem_solver sonodem_proto_messages fmt::fmt)
+target_compile_options(sonodem_scene_codec PRIVATE -Wall -Wextra)
+
 file(GLOB SONODEM_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp)
+list(REMOVE_ITEM SONODEM_IO_SOURCES ${SONODEM_SCENE_CODEC_SOURCES})
 add_library(sonodem_io STATIC ${SONODEM_IO_SOURCES})
 target_include_directories(sonodem_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
-target_link_libraries(sonodem_io PUBLIC sonodem_solver sonodem_proto ${HDF5_C_LIBRARIES} ${HDF5_HL_LIBRARIES} fmt::fmt)
+target_link_libraries(sonodem_io PUBLIC sonodem_scene_codec sonodem_proto ${HDF5_C_LIBRARIES} ${HDF5_HL_LIBRARIES} fmt::fmt)
 target_compile_options(sonodem_io PRIVATE -Wall -Wextra)
 
 file(GLOB SONODEM_STORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/store/*.cpp)

@@ -45,7 +45,9 @@ endif()
 # Units of the service side: scene codec, validation, store, result files,
 # the job manager's subscriptions.
 file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
-add_executable(sonodem_unit_tests ${UNIT_TEST_SOURCES})
+# The scene fuzzers' shared properties (fuzz/scene_admission_check.cpp) are
+# compiled in: the libFuzzer target (fuzz/fuzz_scene.cpp) checks the same.
+add_executable(sonodem_unit_tests ${UNIT_TEST_SOURCES} fuzz/scene_admission_check.cpp)
 target_include_directories(sonodem_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sonodem_unit_tests PRIVATE sonodem_io sonodem_store sonodem_service GTest::gtest_main)
 # The scene fuzzer's seeds (test_scene_fuzz.cpp).

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <vector>
 
 #include "plan/scene_caps.hpp"
 #include "plan/validation.hpp"
@@ -339,6 +340,62 @@ v1::Scene scene_to_proto(const Scene& s) {
 
 namespace {
 
+// Protobuf's JSON printer writes a negative zero as "-0", which its parser
+// reads back as +0 (an integer token, converted), so a canonical scene with
+// -0.0 anywhere would not be a fixed point of JSON: the stored canonical
+// text and the scene parsed back from it would differ (found by
+// tests/fuzz/fuzz_scene.cpp). A zero's sign means nothing in a scene, so
+// admission writes every -0.0 of the message as +0.0. True when it changed
+// something.
+bool clear_negative_zeros(google::protobuf::Message& m) {
+  namespace pb = google::protobuf;
+  const pb::Reflection* r = m.GetReflection();
+  std::vector<const pb::FieldDescriptor*> fields;
+  r->ListFields(m, &fields);
+  bool changed = false;
+  for (const pb::FieldDescriptor* f : fields) {
+    switch (f->cpp_type()) {
+      case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+        if (f->is_repeated()) {
+          for (int i = 0; i < r->FieldSize(m, f); ++i) {
+            const double v = r->GetRepeatedDouble(m, f, i);
+            if (v == 0.0 && std::signbit(v)) {
+              r->SetRepeatedDouble(&m, f, i, 0.0);
+              changed = true;
+            }
+          }
+        } else if (const double v = r->GetDouble(m, f); v == 0.0 && std::signbit(v)) {
+          r->SetDouble(&m, f, 0.0);
+          changed = true;
+        }
+        break;
+      case pb::FieldDescriptor::CPPTYPE_FLOAT:
+        if (f->is_repeated()) {
+          for (int i = 0; i < r->FieldSize(m, f); ++i) {
+            const float v = r->GetRepeatedFloat(m, f, i);
+            if (v == 0.0f && std::signbit(v)) {
+              r->SetRepeatedFloat(&m, f, i, 0.0f);
+              changed = true;
+            }
+          }
+        } else if (const float v = r->GetFloat(m, f); v == 0.0f && std::signbit(v)) {
+          r->SetFloat(&m, f, 0.0f);
+          changed = true;
+        }
+        break;
+      case pb::FieldDescriptor::CPPTYPE_MESSAGE:
+        if (f->is_repeated()) {
+          for (int i = 0; i < r->FieldSize(m, f); ++i) changed |= clear_negative_zeros(*r->MutableRepeatedMessage(&m, f, i));
+        } else {
+          changed |= clear_negative_zeros(*r->MutableMessage(&m, f));
+        }
+        break;
+      default: break;
+    }
+  }
+  return changed;
+}
+
 FieldViolation unresolved_job_trace() {
   return {"pulse.job_trace", "unresolved", "a table (resolved from the named job's results)",
           "the server, or `sonodem run` for a result_file, reads the trace before validation"};
@@ -368,6 +425,9 @@ PreparedScene prepare(const v1::Scene& scene) {
     out.validated = scene_to_proto(out.resolved);
     if (scene.pulse().has_table() && !scene.pulse().table().source().empty())
       out.validated.mutable_pulse()->mutable_table()->set_source(scene.pulse().table().source());
+    // The run gets what a restored job gets (restore_prepared of the
+    // canonical scene), zeros' signs included.
+    if (clear_negative_zeros(out.validated)) out.resolved = scene_from_proto(out.validated);
     out.canonical_json = scene_to_json(out.validated, /*pretty=*/false);
   }
   return out;

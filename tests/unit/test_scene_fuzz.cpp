@@ -1,17 +1,17 @@
 // A bounded mutation fuzzer of scene parsing and admission (issue 11): a
 // fixed number of mutations with a fixed seed, in a few seconds, so every
 // run of the suite tries the same inputs and a failure always reproduces.
-// (libFuzzer would need clang-built protobuf and abseil to instrument the
-// parser; Debian's are built with gcc, so this is a GoogleTest instead.)
+// The coverage-guided libFuzzer target (tests/fuzz/fuzz_scene.cpp,
+// deploy/run-fuzz.sh) explores further; this one runs in every suite run.
 //
 // Seeds: tests/fuzz/corpus/*.json (the example scenes and a few edge
 // cases). Each iteration mutates one seed either as text (bytes flipped,
 // cut, repeated, numbers replaced) or as a message (protobuf reflection:
 // a field set to an extreme value, cleared, or a repeated field grown),
-// then runs admission. It must never crash or throw anything but
-// SceneFormatError from the parser; a scene it accepts must have every
-// repeated field within its cap, an estimate that does not throw, and
-// admitting its canonical form again must give the same canonical form.
+// then runs admission. The properties checked are the libFuzzer target's
+// (tests/fuzz/scene_admission_check.hpp says which): nothing may crash or
+// throw anything but SceneFormatError from the parser, and an accepted
+// scene must be within every cap and round-trip through its canonical JSON.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -26,10 +26,8 @@
 #include <string>
 #include <vector>
 
+#include "fuzz/scene_admission_check.hpp"
 #include "io/scene_codec.hpp"
-#include "plan/cost_estimate.hpp"
-#include "plan/job_limits.hpp"
-#include "plan/scene_caps.hpp"
 
 namespace sonodem {
 namespace {
@@ -219,31 +217,6 @@ class Mutator {
   std::mt19937_64 random_;
 };
 
-// What admission must hold for a scene it accepted; a message for a failure.
-std::string check_accepted(const io::PreparedScene& prepared) {
-  const Scene& s = prepared.resolved;
-  if (s.outputs.probes.size() > kMaxProbes || s.particles.explicit_particles.size() > kMaxExplicitParticles ||
-      s.clusters.centres_m.size() > kMaxClusterCentres || s.pulse.table_time_s.size() > kMaxTablePoints ||
-      s.drive.table.time_s.size() > kMaxTablePoints || s.name.size() > kMaxSceneNameChars) {
-    return "accepted past a cap";
-  }
-  const CostEstimate e = estimate_cost(s);
-  if (!(e.memory_bytes >= 0) || !(e.output_bytes >= 0) || !(e.total_wall_s >= 0)) {
-    return "estimate not a non-negative number: memory " + std::to_string(e.memory_bytes) + " B, output " +
-           std::to_string(e.output_bytes) + " B, wall " + std::to_string(e.total_wall_s) + " s\n" +
-           describe_cost(e) + "\n" + io::scene_to_json(prepared.validated);
-  }
-  (void)check_job_limits(e, JobLimits{});
-  // The canonical scene goes over the wire and into the store: it must
-  // parse back (a proto3 parse refuses strings that are not UTF-8).
-  v1::Scene wire;
-  if (!wire.ParseFromString(prepared.validated.SerializeAsString())) return "its canonical form does not parse back";
-  const io::PreparedScene again = io::prepare(prepared.validated);
-  if (!again.violations.empty()) return "its canonical form is refused: " + io::describe(again.violations);
-  if (again.canonical_json != prepared.canonical_json) return "its canonical form changes when admitted again";
-  return "";
-}
-
 TEST(SceneFuzz, BoundedMutationsOfTheCorpusNeverCrashAndAcceptOnlyCappedScenes) {
   const std::vector<std::string> seeds = corpus();
   ASSERT_GE(seeds.size(), 8u) << "corpus in " << SONODEM_FUZZ_CORPUS_DIR;
@@ -251,37 +224,25 @@ TEST(SceneFuzz, BoundedMutationsOfTheCorpusNeverCrashAndAcceptOnlyCappedScenes) 
   int parsed = 0, accepted = 0;
   for (int i = 0; i < kIterations; ++i) {
     const std::string& seed = seeds[mutate.below(seeds.size())];
-    v1::Scene scene;
     std::string input;
+    fuzz::AdmissionOutcome outcome;
     if (mutate.coin()) {
       input = mutate.mutate_text(seed);
-      try {
-        scene = io::parse_scene_json(input);
-      } catch (const io::SceneFormatError&) {
-        continue;  // the parser's refusal is the right answer for broken JSON
-      }
+      outcome = fuzz::admit_json(input);
     } else {
-      scene = io::parse_scene_json(seed);
+      v1::Scene scene;
+      try {
+        scene = io::parse_scene_json(seed);
+      } catch (const io::SceneFormatError&) {
+        continue;  // a seed that is not a scene (libFuzzer keeps some): mutated as text only
+      }
       mutate.mutate_message(scene);
       input = scene.ShortDebugString().substr(0, 2000);
+      outcome = fuzz::admit_message(scene);
     }
-    ++parsed;
-    io::PreparedScene prepared;
-    try {
-      prepared = io::prepare(scene);
-    } catch (const std::exception& e) {
-      ADD_FAILURE() << "iteration " << i << ": prepare threw " << e.what() << "\ninput: " << input;
-      continue;
-    }
-    if (!prepared.violations.empty()) continue;
-    ++accepted;
-    std::string problem;
-    try {
-      problem = check_accepted(prepared);
-    } catch (const std::exception& e) {
-      problem = std::string("threw ") + e.what();
-    }
-    EXPECT_EQ(problem, "") << "iteration " << i << "\ninput: " << input;
+    parsed += outcome.parsed;
+    accepted += outcome.accepted;
+    EXPECT_EQ(outcome.problem, "") << "iteration " << i << "\ninput: " << input;
   }
   // The mutations must reach admission and sometimes get through it, or
   // the fuzzer tests nothing.
