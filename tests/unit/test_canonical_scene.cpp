@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <thread>
 #include <vector>
 
@@ -65,6 +66,25 @@ TEST(CanonicalScene, PreparingTheCanonicalSceneAgainChangesNothing) {
     ++checked;
   }
   EXPECT_GE(checked, 5);
+}
+
+// Protobuf prints -0.0 as "-0" and parses "-0" back as +0, so a negative
+// zero kept in the canonical form would make the stored text and the scene
+// read back from it differ (found by the libFuzzer target, tests/fuzz;
+// regression input tests/fuzz/corpus/negative-zero.json).
+TEST(CanonicalScene, ANegativeZeroIsWrittenAsZeroSoTheCanonicalJsonParsesBackToItself) {
+  v1::Scene scene = short_bubble();
+  scene.mutable_melt()->set_vapour_pressure_pa(-0.0);
+  scene.mutable_drive()->set_static_pressure_pa(-0.0);
+  const io::PreparedScene prepared = io::prepare(scene);
+  ASSERT_TRUE(prepared.violations.empty()) << io::describe(prepared.violations);
+  EXPECT_NE(prepared.canonical_json.find("\"vapour_pressure_pa\":0,"), std::string::npos) << prepared.canonical_json;
+  EXPECT_NE(prepared.canonical_json.find("\"static_pressure_pa\":0"), std::string::npos) << prepared.canonical_json;
+  EXPECT_EQ(prepared.canonical_json.find(":-0,"), std::string::npos) << prepared.canonical_json;
+  EXPECT_FALSE(std::signbit(prepared.resolved.melt.vapour_pressure_pa));
+  EXPECT_FALSE(std::signbit(prepared.resolved.drive.static_pressure_pa));
+  const v1::Scene back = io::parse_scene_json(prepared.canonical_json);
+  EXPECT_EQ(io::scene_to_json(back, /*pretty=*/false), prepared.canonical_json);
 }
 
 TEST(CanonicalScene, RestoringTheStoredSceneGivesTheValidatedSolverSceneWithoutPreparingIt) {
