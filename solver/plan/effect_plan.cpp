@@ -46,7 +46,17 @@ std::string resolved_normal_contact(const Scene& scene) {
   const dem::Material m = dem_material(scene);
   const double r = scene.particles.radius_m;
   const double mass = m.density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
-  const dem::PairProperties pair = dem::make_pair_properties(r, r, mass, mass, m, m);
+  // The plan is made before the particle fields are range-checked (check_dem
+  // in validation.cpp names them), so a radius, density or modulus that
+  // make_pair_properties refuses leaves "auto" unresolved here instead of
+  // throwing out of validation (found by tests/fuzz/fuzz_scene.cpp: the
+  // server answered such a scene INTERNAL, naming no field).
+  dem::PairProperties pair;
+  try {
+    pair = dem::make_pair_properties(r, r, mass, mass, m, m);
+  } catch (const std::invalid_argument&) {
+    return "auto";
+  }
   return dem::tabor_parameter(pair) > 1.0 ? "jkr" : "dmt";
 }
 

@@ -64,7 +64,9 @@ EffectPlan plan_effects(const Scene& scene, FieldViolations* violations = nullpt
 EffectPlan plan_effects_as_resolved(const Scene& scene);
 
 // The normal contact law's keyword that runs: the scene's choice, with
-// "auto" resolved by the Tabor parameter of its particles (paper eq. 9).
+// "auto" resolved by the Tabor parameter of its particles (paper eq. 9);
+// "auto" itself while the particles' fields are invalid (validation
+// reports those fields).
 std::string resolved_normal_contact(const Scene& scene);
 dem::Material dem_material(const Scene& scene);
 

@@ -149,13 +149,15 @@ void check_dem(const Scene& s, FieldViolations& out) {
 
   const DemNumerics& n = s.numerics.dem;
   const double rayleigh = rayleigh_time_s(s.particles);
+  // The step count only for a positive Rayleigh time: 0 comes from a
+  // particle field reported above, and "end_time_s <= 0 s" would mislead.
   if (!(n.time_step_fraction > 0 && n.time_step_fraction <= kMaxDemStepFraction)) {
     out.push_back({"numerics.dem.time_step_fraction", text(n.time_step_fraction),
                    fmt::format("(0, {}]", kMaxDemStepFraction),
                    fmt::format("the DEM step must stay below {} Rayleigh times: at most {:.4g} s for these "
                                "particles (T_R = {:.4g} s)",
                                kMaxDemStepFraction, kMaxDemStepFraction * rayleigh, rayleigh)});
-  } else if (std::isfinite(s.end_time_s) && std::isfinite(rayleigh) &&
+  } else if (std::isfinite(s.end_time_s) && std::isfinite(rayleigh) && rayleigh > 0 &&
              s.end_time_s / (n.time_step_fraction * rayleigh) > kMaxDemSteps) {
     out.push_back({"end_time_s", text(s.end_time_s),
                    fmt::format("<= {:.4g} s with this DEM step", kMaxDemSteps * n.time_step_fraction * rayleigh),

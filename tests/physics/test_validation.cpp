@@ -188,6 +188,34 @@ TEST(Validation, ParticleSectionsNameTheFieldTheValueAndTheRange) {
       });
 }
 
+// With normal_contact = auto the plan resolves JKR or DMT from the
+// particles before their fields are range-checked: a particle that cannot
+// form a contact pair must give the field's violation, not an exception out
+// of validation (the server answered it INTERNAL, naming no field; found by
+// tests/fuzz/fuzz_scene.cpp, regression input
+// tests/fuzz/corpus/auto-contact-zero-radius.json).
+TEST(Validation, WithAutoNormalContactAParticleThatFormsNoPairIsReportedByItsField) {
+  Scene base = pulse_scene();
+  base.effects.normal_contact = "auto";
+  expect_exactly_one_violation(
+      base, {
+                {"radius 0", [](Scene& s) { s.particles.radius_m = 0; },
+                 {"particles.radius_m", "0", "[1e-09, 0.01]", ""}},
+                {"radius inf", [](Scene& s) { s.particles.radius_m = INFINITY; },
+                 {"particles.radius_m", "inf", "[1e-09, 0.01]", ""}},
+                {"density 0", [](Scene& s) { s.particles.density_kg_m3 = 0; },
+                 {"particles.density_kg_m3", "0", "[100, 30000]", ""}},
+                {"modulus 0", [](Scene& s) { s.particles.youngs_modulus_pa = 0; },
+                 {"particles.youngs_modulus_pa", "0", "[1000000, 10000000000000]", ""}},
+                {"poisson 0.7", [](Scene& s) { s.particles.poisson_ratio = 0.7; },
+                 {"particles.poisson_ratio", "0.7", "[0, 0.499]", ""}},
+                {"surface energy -1", [](Scene& s) { s.particles.surface_energy_j_m2 = -1; },
+                 {"particles.surface_energy_j_m2", "-1", "[0, 100]", ""}},
+                {"friction NaN", [](Scene& s) { s.particles.friction_coefficient = NAN; },
+                 {"particles.friction_coefficient", "nan", "[0, 10]", ""}},
+            });
+}
+
 TEST(Validation, EveryProblemIsReportedInOneRound) {
   // Two sections wrong at once: both are reported, in the order validate()
   // checks them (the bubble's fields before its numerics).
