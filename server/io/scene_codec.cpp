@@ -449,12 +449,39 @@ CodecCounts codec_counts() {
   return {json_parses.load(std::memory_order_relaxed), preparations.load(std::memory_order_relaxed)};
 }
 
+namespace {
+
+// A violation may echo what the scene holds (a probe's name, a keyword),
+// and that may not be UTF-8 in a scene built in-process (the JSON and wire
+// parsers refuse such strings); the refusal goes to the client as proto3
+// strings, whose parse refuses such text, so the client would lose every
+// violation (found by tests/unit/test_scene_fuzz.cpp). Bytes that start no
+// well-formed character are written as \xNN.
+std::string utf8_or_escaped(const std::string& text) {
+  if (valid_utf8(text)) return text;
+  std::string out;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    const std::size_t length = c < 0x80 ? 1 : (c & 0xe0) == 0xc0 ? 2 : (c & 0xf0) == 0xe0 ? 3 : (c & 0xf8) == 0xf0 ? 4 : 0;
+    if (length > 0 && valid_utf8(text.substr(i, length))) {
+      out.append(text, i, length);
+      i += length;
+    } else {
+      out += fmt::format("\\x{:02X}", c);
+      ++i;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 v1::FieldViolation to_proto(const FieldViolation& v) {
   v1::FieldViolation p;
-  p.set_field(v.field);
-  p.set_value(v.value);
-  p.set_valid_range(v.valid_range);
-  p.set_description(v.description);
+  p.set_field(utf8_or_escaped(v.field));
+  p.set_value(utf8_or_escaped(v.value));
+  p.set_valid_range(utf8_or_escaped(v.valid_range));
+  p.set_description(utf8_or_escaped(v.description));
   return p;
 }
 

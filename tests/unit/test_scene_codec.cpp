@@ -109,5 +109,26 @@ TEST(SceneCodec, AWrongTypeIsRefusedNamingTheField) {
   }
 }
 
+// A violation that echoes a scene's string that is not UTF-8 (a probe
+// name) reaches the client: the refusal's ErrorDetails are proto3 strings,
+// which a client's parse refuses when not UTF-8, so the bytes are escaped
+// (found by the scene fuzzer, tests/unit/test_scene_fuzz.cpp).
+TEST(SceneCodec, AViolationEchoingAProbeNameThatIsNotUtf8ReachesTheClientEscaped) {
+  v1::Scene scene = io::parse_scene_json(R"({"name": "probes", "end_time_s": 1e-4,
+    "effects": {"acoustic": "linear", "bubbles": "off"},
+    "numerics": {"acoustic": {"grid_spacing_m": 0.0025}},
+    "outputs": {"probes": [{"name": "inlet", "r_m": 0.02, "z_m": -0.1}]}})");
+  scene.mutable_outputs()->mutable_probes(0)->set_name("in\xff\xfelet\xc3\xa9");
+  const io::PreparedScene prepared = io::prepare(scene);
+  v1::ErrorDetails details;
+  for (const auto& v : prepared.violations) *details.add_field_violations() = io::to_proto(v);
+  v1::ErrorDetails received;
+  ASSERT_TRUE(received.ParseFromString(details.SerializeAsString())) << io::describe(prepared.violations);
+  ASSERT_EQ(received.field_violations_size(), 1) << io::describe(prepared.violations);
+  EXPECT_EQ(received.field_violations(0).field(), "outputs.probes[0].name");
+  // Each stray byte as \xNN; the well-formed e-acute kept.
+  EXPECT_EQ(received.field_violations(0).value(), "in\\xFF\\xFElet\xc3\xa9");
+}
+
 }  // namespace
 }  // namespace sonodem
