@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <vector>
 
 #include "plan/scene_caps.hpp"
 #include "plan/validation.hpp"
@@ -342,6 +343,62 @@ v1::Scene scene_to_proto(const Scene& s) {
 
 namespace {
 
+// Protobuf's JSON printer writes a negative zero as "-0", which its parser
+// reads back as +0 (an integer token, converted), so a canonical scene with
+// -0.0 anywhere would not be a fixed point of JSON: the stored canonical
+// text and the scene parsed back from it would differ (found by
+// tests/fuzz/fuzz_scene.cpp). A zero's sign means nothing in a scene, so
+// admission writes every -0.0 of the message as +0.0. True when it changed
+// something.
+bool clear_negative_zeros(google::protobuf::Message& m) {
+  namespace pb = google::protobuf;
+  const pb::Reflection* r = m.GetReflection();
+  std::vector<const pb::FieldDescriptor*> fields;
+  r->ListFields(m, &fields);
+  bool changed = false;
+  for (const pb::FieldDescriptor* f : fields) {
+    switch (f->cpp_type()) {
+      case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+        if (f->is_repeated()) {
+          for (int i = 0; i < r->FieldSize(m, f); ++i) {
+            const double v = r->GetRepeatedDouble(m, f, i);
+            if (v == 0.0 && std::signbit(v)) {
+              r->SetRepeatedDouble(&m, f, i, 0.0);
+              changed = true;
+            }
+          }
+        } else if (const double v = r->GetDouble(m, f); v == 0.0 && std::signbit(v)) {
+          r->SetDouble(&m, f, 0.0);
+          changed = true;
+        }
+        break;
+      case pb::FieldDescriptor::CPPTYPE_FLOAT:
+        if (f->is_repeated()) {
+          for (int i = 0; i < r->FieldSize(m, f); ++i) {
+            const float v = r->GetRepeatedFloat(m, f, i);
+            if (v == 0.0f && std::signbit(v)) {
+              r->SetRepeatedFloat(&m, f, i, 0.0f);
+              changed = true;
+            }
+          }
+        } else if (const float v = r->GetFloat(m, f); v == 0.0f && std::signbit(v)) {
+          r->SetFloat(&m, f, 0.0f);
+          changed = true;
+        }
+        break;
+      case pb::FieldDescriptor::CPPTYPE_MESSAGE:
+        if (f->is_repeated()) {
+          for (int i = 0; i < r->FieldSize(m, f); ++i) changed |= clear_negative_zeros(*r->MutableRepeatedMessage(&m, f, i));
+        } else {
+          changed |= clear_negative_zeros(*r->MutableMessage(&m, f));
+        }
+        break;
+      default: break;
+    }
+  }
+  return changed;
+}
+
 FieldViolation unresolved_job_trace() {
   return {"pulse.job_trace", "unresolved", "a table (resolved from the named job's results)",
           "the server, or `sonodem run` for a result_file, reads the trace before validation"};
@@ -371,6 +428,9 @@ PreparedScene prepare(const v1::Scene& scene) {
     out.validated = scene_to_proto(out.resolved);
     if (scene.pulse().has_table() && !scene.pulse().table().source().empty())
       out.validated.mutable_pulse()->mutable_table()->set_source(scene.pulse().table().source());
+    // The run gets what a restored job gets (restore_prepared of the
+    // canonical scene), zeros' signs included.
+    if (clear_negative_zeros(out.validated)) out.resolved = scene_from_proto(out.validated);
     out.canonical_json = scene_to_json(out.validated, /*pretty=*/false);
   }
   return out;
@@ -392,12 +452,39 @@ CodecCounts codec_counts() {
   return {json_parses.load(std::memory_order_relaxed), preparations.load(std::memory_order_relaxed)};
 }
 
+namespace {
+
+// A violation may echo what the scene holds (a probe's name, a keyword),
+// and that may not be UTF-8 in a scene built in-process (the JSON and wire
+// parsers refuse such strings); the refusal goes to the client as proto3
+// strings, whose parse refuses such text, so the client would lose every
+// violation (found by tests/unit/test_scene_fuzz.cpp). Bytes that start no
+// well-formed character are written as \xNN.
+std::string utf8_or_escaped(const std::string& text) {
+  if (valid_utf8(text)) return text;
+  std::string out;
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    const std::size_t length = c < 0x80 ? 1 : (c & 0xe0) == 0xc0 ? 2 : (c & 0xf0) == 0xe0 ? 3 : (c & 0xf8) == 0xf0 ? 4 : 0;
+    if (length > 0 && valid_utf8(text.substr(i, length))) {
+      out.append(text, i, length);
+      i += length;
+    } else {
+      out += fmt::format("\\x{:02X}", c);
+      ++i;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 v1::FieldViolation to_proto(const FieldViolation& v) {
   v1::FieldViolation p;
-  p.set_field(v.field);
-  p.set_value(v.value);
-  p.set_valid_range(v.valid_range);
-  p.set_description(v.description);
+  p.set_field(utf8_or_escaped(v.field));
+  p.set_value(utf8_or_escaped(v.value));
+  p.set_valid_range(utf8_or_escaped(v.valid_range));
+  p.set_description(utf8_or_escaped(v.description));
   return p;
 }
 
