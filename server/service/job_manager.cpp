@@ -572,11 +572,13 @@ void JobManager::run_job(const store::JobRecord& record) {
   control->on_progress = [this, id](const ProgressSample& s) { on_progress(id, s); };
 
   // The stored scene is the canonical one admission validated: it is read
-  // back (from the scene cache, or parsed once from the row), not prepared
-  // or validated again. A row that does not decode fails this job alone
-  // with the reason; one that decodes to an invalid scene (changed outside
-  // the server) is refused by run_simulation's own check, which execute_job
-  // reports as this job's failure too.
+  // back from the scene cache (parsed once from the row), never prepared
+  // from the request again. A row that does not decode, or decodes to a
+  // scene that is not runnable (changed outside the server), fails this job
+  // alone with DATA_LOSS before any process starts. The job's process then
+  // restores the scene once more to run it (restore_prepared: a
+  // millisecond, against a run's seconds; a plain Scene cannot cross the
+  // pipe).
   bool unreadable_row = false;
   const auto attempt_file = io::attempt_path(options_.data_dir / record.result_file, record.attempts);
   io::JobOutcome outcome = [&] {

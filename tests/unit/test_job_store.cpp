@@ -1,4 +1,5 @@
 #include "store/job_store.hpp"
+#include "support/raw_job_store.hpp"
 
 #include <sqlite3.h>
 #include <unistd.h>
@@ -17,6 +18,8 @@
 namespace sonodem::store {
 namespace {
 
+using test_support::raw_exec;
+
 namespace fs = std::filesystem;
 using namespace std::string_literals;
 
@@ -33,19 +36,6 @@ NewJob new_job(std::string name, std::string request_id = "", std::int64_t now_m
   job.scene_json = R"({"name":"scene"})";
   job.now_ms = now_ms;
   return job;
-}
-
-// Runs SQL on the file through a separate raw connection, to set up states
-// the store's API cannot produce (a foreign schema version, a deleted row).
-void raw_exec(const fs::path& db_path, const std::string& sql) {
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(db_path.c_str(), &db), SQLITE_OK);
-  char* error = nullptr;
-  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error);
-  const std::string message = error != nullptr ? error : "";
-  sqlite3_free(error);
-  sqlite3_close(db);
-  ASSERT_EQ(rc, SQLITE_OK) << message;
 }
 
 class JobStoreTest : public ::testing::Test {

@@ -12,51 +12,15 @@
 #include <gtest/gtest.h>
 
 #include "store/job_store.hpp"
+#include "support/raw_job_store.hpp"
 
 namespace sonodem::store {
 namespace {
 
+using test_support::raw_exec;
+using test_support::kSchemaVersion2;
+
 namespace fs = std::filesystem;
-
-// The schema of version 2 exactly as released (job_store.cpp, steps 0 -> 1
-// and 1 -> 2): a database an older server left behind.
-constexpr const char* kSchemaVersion2 = R"sql(
-CREATE TABLE jobs (
-  seq            INTEGER PRIMARY KEY AUTOINCREMENT,
-  id             TEXT UNIQUE,
-  state          INTEGER NOT NULL CHECK (state BETWEEN 1 AND 6),
-  revision       INTEGER NOT NULL DEFAULT 1,
-  request_id     TEXT UNIQUE,
-  name           TEXT NOT NULL DEFAULT '',
-  scene_json     TEXT NOT NULL,
-  create_time_ms INTEGER NOT NULL DEFAULT 0,
-  start_time_ms  INTEGER NOT NULL DEFAULT 0,
-  end_time_ms    INTEGER NOT NULL DEFAULT 0,
-  attempts       INTEGER NOT NULL DEFAULT 0,
-  progress       BLOB NOT NULL DEFAULT x'',
-  error          BLOB NOT NULL DEFAULT x'',
-  report         BLOB NOT NULL DEFAULT x'',
-  result_file    TEXT NOT NULL DEFAULT ''
-) STRICT;
-CREATE INDEX jobs_state_seq ON jobs (state, seq);
-ALTER TABLE jobs ADD COLUMN is_sweep INTEGER NOT NULL DEFAULT 0 CHECK (is_sweep IN (0, 1));
-ALTER TABLE jobs ADD COLUMN parent_job_id TEXT REFERENCES jobs (id);
-ALTER TABLE jobs ADD COLUMN sweep_index INTEGER NOT NULL DEFAULT 0;
-ALTER TABLE jobs ADD COLUMN sweep_point BLOB NOT NULL DEFAULT x'';
-CREATE INDEX jobs_parent ON jobs (parent_job_id, sweep_index);
-PRAGMA user_version = 2;
-)sql";
-
-void raw_exec(const fs::path& db_path, const std::string& sql) {
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(db_path.c_str(), &db), SQLITE_OK);
-  char* error = nullptr;
-  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error);
-  const std::string message = error != nullptr ? error : "";
-  sqlite3_free(error);
-  sqlite3_close(db);
-  ASSERT_EQ(rc, SQLITE_OK) << message;
-}
 
 NewJob new_job(const std::string& owner, const std::string& request_id = "", const std::string& scene = "{}") {
   NewJob job;

@@ -3,6 +3,7 @@
 // derived from its children in every path that changes a child (claim,
 // transition, cancel, recovery after a crash).
 #include "store/job_store.hpp"
+#include "support/raw_job_store.hpp"
 
 #include <sqlite3.h>
 #include <unistd.h>
@@ -17,47 +18,15 @@
 namespace sonodem::store {
 namespace {
 
+using test_support::raw_exec;
+using test_support::kSchemaVersion1;
+
 namespace fs = std::filesystem;
 using namespace std::string_literals;
-
-// The schema of version 1 exactly as released (job_store.cpp, step 0 -> 1):
-// a database an older server left behind.
-constexpr const char* kSchemaVersion1 = R"sql(
-CREATE TABLE jobs (
-  seq            INTEGER PRIMARY KEY AUTOINCREMENT,
-  id             TEXT UNIQUE,
-  state          INTEGER NOT NULL CHECK (state BETWEEN 1 AND 6),
-  revision       INTEGER NOT NULL DEFAULT 1,
-  request_id     TEXT UNIQUE,
-  name           TEXT NOT NULL DEFAULT '',
-  scene_json     TEXT NOT NULL,
-  create_time_ms INTEGER NOT NULL DEFAULT 0,
-  start_time_ms  INTEGER NOT NULL DEFAULT 0,
-  end_time_ms    INTEGER NOT NULL DEFAULT 0,
-  attempts       INTEGER NOT NULL DEFAULT 0,
-  progress       BLOB NOT NULL DEFAULT x'',
-  error          BLOB NOT NULL DEFAULT x'',
-  report         BLOB NOT NULL DEFAULT x'',
-  result_file    TEXT NOT NULL DEFAULT ''
-) STRICT;
-CREATE INDEX jobs_state_seq ON jobs (state, seq);
-PRAGMA user_version = 1;
-)sql";
 
 const std::string kPointBlob0 = "\x0a\x05gamma\x11\x00\x00"s;  // binary, with NULs
 const std::string kPointBlob1 = "\x0a\x05gamma\x11\x01\x00"s;
 const std::string kPointBlob2 = "\x0a\x05gamma\x11\x02\x00"s;
-
-void raw_exec(const fs::path& db_path, const std::string& sql) {
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(db_path.c_str(), &db), SQLITE_OK);
-  char* error = nullptr;
-  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error);
-  const std::string message = error != nullptr ? error : "";
-  sqlite3_free(error);
-  sqlite3_close(db);
-  ASSERT_EQ(rc, SQLITE_OK) << message;
-}
 
 // Column names of the jobs table, through a separate connection.
 std::set<std::string> columns(const fs::path& db_path) {
