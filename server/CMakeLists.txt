@@ -1,11 +1,13 @@
 
 # Scene codec (proto <-> solver scene, JSON) and HDF5 result files: shared
 # by the server and the CLI's embedded run.
-# The scene codec and the estimate's message apart (protobuf messages only,
-# no HDF5 or gRPC): what scene parsing and admission need, so the fuzz
-# target (tests/fuzz) builds and instruments only that.
+# The scene codec, the estimate's message and the example scenes apart
+# (protobuf messages only, no HDF5 or gRPC): what scene parsing and
+# admission need, so the fuzz target (tests/fuzz) builds and instruments
+# only that, and the accuracy study (bench/study) runs the `paper` example
+# itself rather than a copy of it.
 set(SONODEM_SCENE_CODEC_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/io/scene_codec.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/io/cost_estimate_codec.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/io/cost_estimate_codec.cpp ${CMAKE_CURRENT_SOURCE_DIR}/io/example_scenes.cpp)
 add_library(sonodem_scene_codec STATIC ${SONODEM_SCENE_CODEC_SOURCES})
 target_include_directories(sonodem_scene_codec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(sonodem_scene_codec PUBLIC sonodem_solver sonodem_proto_messages fmt::fmt)

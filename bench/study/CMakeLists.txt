@@ -13,7 +13,9 @@ target_compile_options(sonodem_study_tables PRIVATE -Wall -Wextra)
 # needs CLI11, which the solver-only configuration does without, so it is
 # not built there.
 if(NOT SONODEM_SOLVER_ONLY)
-  add_executable(sonodem-study main.cpp study_command.cpp study_knobs.cpp)
-  target_link_libraries(sonodem-study PRIVATE sonodem_study_tables CLI11::CLI11)
+  add_executable(sonodem-study main.cpp study_command.cpp study_knobs.cpp coupled_outcome_knobs.cpp)
+  # The scene codec for the `paper` example itself (protobuf messages only:
+  # still no gRPC, SQLite or HDF5 here).
+  target_link_libraries(sonodem-study PRIVATE sonodem_study_tables sonodem_scene_codec CLI11::CLI11)
   target_compile_options(sonodem-study PRIVATE -Wall -Wextra)
 endif()

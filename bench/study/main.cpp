@@ -1,7 +1,7 @@
 // sonodem-study: measurements of the numerics on this machine. Its own
 // program, next to the benchmarks, because it drives the solver library
-// and nothing of the service (no gRPC, SQLite or HDF5); see README "What
-// accuracy costs".
+// and nothing of the service (no gRPC, SQLite or HDF5; the scene codec
+// only to read the `paper` example); see README "What accuracy costs".
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   accuracy->add_option("--knob", options.knobs,
                        "only these knobs (repeatable): acoustic_grid, stencil_order, courant_fraction, "
                        "bubble_tolerance, bubble_model, dem_time_step, contact_law, probe_sampling, coupled, "
-                       "calibration");
+                       "outcome_grid, outcome_courant, outcome_bubble_model, outcome_dem_step, calibration");
   accuracy->add_option("--threads", options.threads, "threads of the scenes that use them (probes, coupled)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();

@@ -13,6 +13,8 @@
 // errors of the three finest non-reference levels.
 #include "study_knobs.hpp"
 
+#include "coupled_outcome_knobs.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -1451,6 +1453,12 @@ const std::vector<KnobSpec>& knob_specs() {
       {"contact_law", "JKR, DMT, Hertz on the pulse-driven cluster (JKR reference)", knob_contact_law},
       {"probe_sampling", "probe samples per period: peak and valley (every-step reference)", knob_probe_sampling},
       {"coupled", "the coupled scene end to end: one cluster's D_agg, coarse to fine numerics", knob_coupled},
+      {"outcome_grid", "the `paper` outcome per cluster (broken, when, D_agg, pieces) against the acoustic grid",
+       knob_outcome_grid},
+      {"outcome_courant", "the `paper` outcome per cluster against the acoustic time step", knob_outcome_courant},
+      {"outcome_bubble_model", "the `paper` outcome per cluster: Rayleigh-Plesset against Keller-Miksis",
+       knob_outcome_bubble_model},
+      {"outcome_dem_step", "the `paper` outcome per cluster against the DEM step", knob_outcome_dem_step},
       {"calibration", "per-unit costs of the cost model, and its prediction against measured runs", knob_calibration},
   };
   return specs;

@@ -1,9 +1,13 @@
 #include "io/example_scenes.hpp"
 
+#include <algorithm>
+
+#include "io/scene_codec.hpp"
+
 namespace sonodem::io {
 
 const std::vector<ExampleScene>& example_scenes() {
-  static const std::vector<ExampleScene> scenes = {
+  static std::vector<ExampleScene> scenes = {
       {"single-bubble",
        "one 10 um hydrogen bubble in liquid Al at 973 K, driven at 17.7 kHz and 0.15 MPa "
        "(Rayleigh-Plesset), 10 periods",
@@ -165,7 +169,7 @@ const std::vector<ExampleScene>& example_scenes() {
        "each (gamma 0.2; set particles.surface_energy_j_m2 to 2.0 for the paper's other case)",
        R"({
   "name": "paper",
-  "description": "Manoylov et al. 2017: liquid Al in the 12 cm x 17.5 cm crucible, a 20 mm sonotrode tip 2 cm deep at 17.7 kHz and 5 um, hydrogen bubbles of 10 um at 1e9 per m3, and 54 clusters of 55 particles (R_p = 5 um, gamma = 0.2 J/m2) in 6 rows x 9 columns from 1 cm below the tip; each cluster's pulse is the dR/dt of the bubble cell at its centre. 0 to 0.25 ms. The DEM steps at 0.4 of the Rayleigh time (quick look): `sonodem-study accuracy` measures the final D_agg of broken clusters within 1e-4 of the 0.1 step at a quarter of the steps, but at the breakup threshold the fragment sizes differ; set numerics.dem.time_step_fraction to 0.2 for a figure.",
+  "description": "Manoylov et al. 2017: liquid Al in the 12 cm x 17.5 cm crucible, a 20 mm sonotrode tip 2 cm deep at 17.7 kHz and 5 um, hydrogen bubbles of 10 um at 1e9 per m3, and 54 clusters of 55 particles (R_p = 5 um, gamma = 0.2 J/m2) in 6 rows x 9 columns from 1 cm below the tip; each cluster's pulse is the dR/dt of the bubble cell at its centre, and the particles feel the fluid forces of the paper's Table III (drag, buoyancy, pressure gradient, Saffman and Magnus lift). The sound runs from 0; the clusters are released at 0.12 ms, the start of the window the paper shows (its Fig. 8 and Table VI: 0.12 to 0.25 ms). The DEM steps at 0.1 of the Rayleigh time, where a JKR capture speed is within about 1% (README, What accuracy costs).",
   "end_time_s": 2.5e-04,
   "crucible": { "radius_m": 0.06, "liquid_height_m": 0.175 },
   "sonotrode": { "tip_radius_m": 0.01, "immersion_depth_m": 0.02, "frequency_hz": 17700, "amplitude_m": 5e-06 },
@@ -176,9 +180,9 @@ const std::vector<ExampleScene>& example_scenes() {
     "dem": "on",
     "normal_contact": "jkr",
     "tangential_contact": "thornton_yin",
-    "fluid_forces": ["drag"]
+    "fluid_forces": ["drag", "buoyancy", "pressure_gradient", "saffman", "magnus"]
   },
-  "particles": { "radius_m": 5e-06, "surface_energy_j_m2": 0.2 },
+  "particles": { "radius_m": 5e-06, "surface_energy_j_m2": 0.2, "release_time_s": 1.2e-04 },
   "clusters": {
     "packing": "fcc",
     "particle_count": 55,
@@ -190,52 +194,7 @@ const std::vector<ExampleScene>& example_scenes() {
   },
   "numerics": {
     "acoustic": { "grid_spacing_m": 0.001, "spatial_order": 6, "time_scheme": "leapfrog" },
-    "dem": { "time_step_fraction": 0.4 }
-  },
-  "outputs": {
-    "snapshot_times_s": [1.24e-04, 1.45e-04],
-    "field_snapshot_times_s": [1.24e-04, 1.45e-04]
-  }
-}
-)"},
-      // The paper plus what it leaves out: the bubbles compressible
-      // (Keller-Miksis, valid to |dR/dt|/c of about 0.3, where the paper's
-      // Rayleigh-Plesset stops at 0.1) and, besides the paper scene's drag,
-      // the pressure-gradient and added-mass forces, which for particles
-      // only 1.09 times as dense as the melt are as large as the fluid's
-      // acceleration itself. Otherwise the `paper` scene, field for field
-      // (tests/unit/test_paper_plus_scene.cpp holds them together).
-      {"paper-plus",
-       "the paper scene with Keller-Miksis bubbles and, besides drag, the pressure-gradient and added-mass forces "
-       "(not in the paper)",
-       R"({
-  "name": "paper-plus",
-  "description": "The paper scene (Manoylov et al. 2017: crucible, sonotrode at 17.7 kHz and 5 um, hydrogen bubbles of 10 um at 1e9 per m3, 54 clusters of 55 particles, gamma = 0.2 J/m2, 0 to 0.25 ms) with what the paper leaves out: compressible Keller-Miksis bubbles instead of Rayleigh-Plesset, and besides drag the pressure-gradient and added-mass (C_A = 1/2) forces, which for SiC only 1.09 times as dense as the melt are as large as the fluid's acceleration.",
-  "end_time_s": 2.5e-04,
-  "crucible": { "radius_m": 0.06, "liquid_height_m": 0.175 },
-  "sonotrode": { "tip_radius_m": 0.01, "immersion_depth_m": 0.02, "frequency_hz": 17700, "amplitude_m": 5e-06 },
-  "bubbles": { "equilibrium_radius_m": 1e-05, "number_density_per_m3": 1e9 },
-  "effects": {
-    "acoustic": "linear",
-    "bubbles": "keller_miksis",
-    "dem": "on",
-    "normal_contact": "jkr",
-    "tangential_contact": "thornton_yin",
-    "fluid_forces": ["drag", "pressure_gradient", "added_mass"]
-  },
-  "particles": { "radius_m": 5e-06, "surface_energy_j_m2": 0.2 },
-  "clusters": {
-    "packing": "fcc",
-    "particle_count": 55,
-    "grid": {
-      "rows": 6, "columns": 9,
-      "first_column_x_m": 0, "first_row_y_m": -0.03,
-      "column_spacing_m": 0.005, "row_spacing_m": 0.01
-    }
-  },
-  "numerics": {
-    "acoustic": { "grid_spacing_m": 0.001, "spatial_order": 6, "time_scheme": "leapfrog" },
-    "dem": { "time_step_fraction": 0.4 }
+    "dem": { "time_step_fraction": 0.1 }
   },
   "outputs": {
     "snapshot_times_s": [1.24e-04, 1.45e-04],
@@ -244,6 +203,29 @@ const std::vector<ExampleScene>& example_scenes() {
 }
 )"},
   };
+  // The paper plus what it leaves out, made from `paper` itself so the two
+  // cannot drift apart: the bubbles compressible (Keller-Miksis, valid to
+  // |dR/dt|/c of about 0.3, where the paper's Rayleigh-Plesset stops at
+  // 0.1) and the added-mass force, which for particles only 1.09 times as
+  // dense as the melt is as large as the pressure-gradient force.
+  static const bool with_paper_plus = [] {
+    const auto paper = std::find_if(scenes.begin(), scenes.end(), [](const ExampleScene& e) { return e.name == "paper"; });
+    v1::Scene plus = parse_scene_json(paper->json);
+    plus.set_name("paper-plus");
+    plus.set_description(
+        "The `paper` scene (Manoylov et al. 2017; its crucible, sonotrode, bubbles, clusters, window and numerics) "
+        "with what the paper leaves out: compressible Keller-Miksis bubbles instead of Rayleigh-Plesset, and besides "
+        "the paper's Table III forces the added-mass force (C_A = 1/2), which for particles only 1.09 times as dense "
+        "as the melt is as large as the pressure-gradient force.");
+    plus.mutable_effects()->set_bubbles("keller_miksis");
+    plus.mutable_effects()->add_fluid_forces("added_mass");
+    scenes.push_back({"paper-plus",
+                      "the paper scene with Keller-Miksis bubbles and, besides the paper's forces, added mass (not in "
+                      "the paper)",
+                      scene_to_json(plus) + "\n"});
+    return true;
+  }();
+  (void)with_paper_plus;
   return scenes;
 }
 

@@ -131,6 +131,7 @@ Scene scene_from_proto(const v1::Scene& p) {
   SONODEM_TAKE(pm, density_kg_m3, s.particles.density_kg_m3);
   SONODEM_TAKE(pm, friction_coefficient, s.particles.friction_coefficient);
   SONODEM_TAKE(pm, surface_energy_j_m2, s.particles.surface_energy_j_m2);
+  SONODEM_TAKE(pm, release_time_s, s.particles.release_time_s);
   for (const auto& e : pm.explicit_particles()) {
     ExplicitParticle x;
     x.position_m = from_proto(e.position_m());
@@ -274,6 +275,7 @@ v1::Scene scene_to_proto(const Scene& s) {
   pm->set_density_kg_m3(s.particles.density_kg_m3);
   pm->set_friction_coefficient(s.particles.friction_coefficient);
   pm->set_surface_energy_j_m2(s.particles.surface_energy_j_m2);
+  pm->set_release_time_s(s.particles.release_time_s);
   for (const auto& x : s.particles.explicit_particles) {
     auto* ep = pm->add_explicit_particles();
     *ep->mutable_position_m() = to_proto(x.position_m);

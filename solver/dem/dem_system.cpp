@@ -6,7 +6,8 @@ DemSystem::DemSystem(ParticleArrays particles, Material material, DemSettings se
     : particles_(std::move(particles)),
       material_(material),
       settings_(settings),
-      neighbours_(range_extra_m, settings.skin_m) {}
+      neighbours_(range_extra_m, settings.skin_m),
+      time_s_(settings.start_time_s) {}
 
 PairProperties DemSystem::pair_properties(int i, int j) const {
   return make_pair_properties(particles_.radius_m[i], particles_.radius_m[j], particles_.mass_kg[i],

@@ -27,6 +27,7 @@ struct DemSettings {
   // linearised contact (0: none; the laws' own hysteresis dissipates).
   double normal_damping_ratio = 0.0;
   double skin_m = 1e-6;
+  double start_time_s = 0.0;  // the clock at the first step (the scene's particles.release_time_s)
 };
 
 struct StepDiagnostics {

@@ -291,16 +291,17 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report, Thr
 
   // This thread reports progress while the workers run the systems.
   const double end = scene_.end_time_s;
+  const double start = scene_.particles.release_time_s;
   auto report_progress = [&](bool final) {
     if (!control.on_progress) return;
-    double done = 0;
-    for (auto& t : sim_time) done += std::min(t.load(), end);
-    const double fraction = count ? done / (end * static_cast<double>(count)) : 1.0;
+    double done = 0;  // simulated time past the release, summed over the systems
+    for (auto& t : sim_time) done += std::clamp(t.load(), start, end) - start;
+    const double fraction = count ? done / ((end - start) * static_cast<double>(count)) : 1.0;
     const double wall = std::chrono::duration<double>(Clock::now() - started).count();
     ProgressSample s;
     s.fraction = final ? 1.0 : fraction;
     s.stage = "dem";
-    s.sim_time_s = count ? done / static_cast<double>(count) : end;
+    s.sim_time_s = count ? start + done / static_cast<double>(count) : end;
     s.wall_time_s = wall;
     s.eta_s = fraction > 0 ? wall * (1 - fraction) / fraction : 0;
     s.observables = {{"systems_done", static_cast<double>(std::min(next.load(), count))}};
@@ -380,6 +381,7 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
   settings.time_step_s = time_step_s_;
   settings.normal_damping_ratio = scene_.numerics.dem.normal_damping_ratio;
   settings.skin_m = scene_.numerics.dem.skin_fraction * scene_.particles.radius_m;
+  settings.start_time_s = scene_.particles.release_time_s;
   const Material material = dem_material(scene_);
   // A bonded pair may hold beyond contact (JKR down to delta_f, whose
   // size grows with R* as R*^(1/3)): the pair of the two largest particles
@@ -409,9 +411,14 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
   const FluidCoupling fluid(scene_, fluid_forces_, centres, signals, flows);
 
   const double end = scene_.end_time_s;
+  const double start = scene_.particles.release_time_s;
   const double sample_every = scene_.outputs.dem_sample_interval_s;
   const auto& snapshot_times = scene_.outputs.snapshot_times_s;
+  // Snapshots asked for before the release have no particles to show.
   std::size_t next_snapshot = 0;
+  while (next_snapshot < snapshot_times.size() && snapshot_times[next_snapshot] < start - 0.5 * time_step_s_) {
+    ++next_snapshot;
+  }
   std::int64_t sample_index = 0;
 
   // Per-cluster buffers, appended under the sink's lock in batches.
@@ -510,7 +517,10 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
 
   // What happens between steps; the time loop itself is the normal law's
   // (dem_stage/system_loop.hpp), instantiated where the law is registered.
-  double next_sample_time = 0.0;
+  // Samples on the run's own grid of sample_every from 0, the first at the
+  // release: curves of runs released at different times line up.
+  double next_sample_time = start;
+  sample_index = static_cast<std::int64_t>(std::floor(start / sample_every + 1e-9));
   SystemLoop loop{system, fluid, local_cluster, {}, {}, kPollEverySteps};
   loop.observe = [&] {
     const double t = system.time_s();

@@ -160,7 +160,8 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
     const dem::PairProperties pair = dem::make_pair_properties(radius, radius, mass, mass, material, material);
     const double overlap = plan.normal_law->rest_overlap_m(pair);
     e.dem_time_step_s = scene.numerics.dem.time_step_fraction * rayleigh_time_s(scene.particles);
-    e.dem_steps = static_cast<std::int64_t>(std::ceil(end / e.dem_time_step_s - 0.5));
+    // The DEM runs from the particles' release to the end.
+    e.dem_steps = static_cast<std::int64_t>(std::ceil((end - scene.particles.release_time_s) / e.dem_time_step_s - 0.5));
     struct SystemWork {
       double particles, contacts;
     };
@@ -217,7 +218,8 @@ CostEstimate estimate_cost(const Scene& scene, int threads, const CostCoefficien
     // snapshot, each particle's position and velocity (float64 x 3) and
     // its sub-cluster label (int32).
     const double snapshots = static_cast<double>(scene.outputs.snapshot_times_s.size());
-    const double dem_samples = std::ceil(end / scene.outputs.dem_sample_interval_s) + 2 + snapshots;
+    const double dem_samples =
+        std::ceil((end - scene.particles.release_time_s) / scene.outputs.dem_sample_interval_s) + 2 + snapshots;
     const double groups = static_cast<double>(e.dem_clusters) + (explicit_particles.empty() ? 0.0 : 1.0);
     e.particle_frame_bytes = snapshots * static_cast<double>(e.dem_particles) * (6 * 8.0 + 4.0);
     e.output_bytes += groups * 3 * series_bytes(dem_samples) + e.particle_frame_bytes;

@@ -130,6 +130,11 @@ void check_dem(const Scene& s, FieldViolations& out) {
   check_range(out, "particles.density_kg_m3", p.density_kg_m3, 100.0, 3e4);
   check_range(out, "particles.friction_coefficient", p.friction_coefficient, 0.0, 10.0);
   check_range(out, "particles.surface_energy_j_m2", p.surface_energy_j_m2, 0.0, 100.0);
+  // Before the end, so the DEM takes at least one step.
+  if (!(p.release_time_s >= 0 && p.release_time_s < s.end_time_s)) {
+    out.push_back({"particles.release_time_s", text(p.release_time_s), fmt::format("[0, {}) (end_time_s)", text(s.end_time_s)),
+                   "the particles must be released before the run ends"});
+  }
   for (std::size_t i = 0; i < p.explicit_particles.size(); ++i) {
     const auto& e = p.explicit_particles[i];
     check_range(out, fmt::format("particles.explicit_particles[{}].radius_m", i).c_str(), e.radius_m, 1e-9, 1e-2);

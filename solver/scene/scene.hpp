@@ -106,6 +106,8 @@ struct Particles {
   double friction_coefficient = 0.3;
   double surface_energy_j_m2 = 0.2;
   std::vector<ExplicitParticle> explicit_particles;
+  // The DEM runs from here to end_time_s (the acoustic stage from 0).
+  double release_time_s = 0.0;
 };
 
 struct ClusterGrid {

@@ -39,20 +39,21 @@ TEST(CostEstimate, ValidateOnlyEstimatesThePaperSceneBeforeItRuns) {
   EXPECT_EQ(e.acoustic_cells(), 60 * 175 - 10 * 20);
   EXPECT_EQ(e.bubble_cells(), e.acoustic_cells());
   EXPECT_NEAR(static_cast<double>(e.acoustic_steps()), 2.5e-4 / e.acoustic_time_step_s(), 1.0);
-  EXPECT_NEAR(static_cast<double>(e.dem_steps()), 2.5e-4 / e.dem_time_step_s(), 1.0);
+  // The DEM from the clusters' release at 0.12 ms.
+  EXPECT_NEAR(static_cast<double>(e.dem_steps()), (2.5e-4 - 1.2e-4) / e.dem_time_step_s(), 1.0);
   EXPECT_GT(e.dem_contacts(), 54 * 100);  // densely packed: over 100 contacts a cluster at t = 0
   EXPECT_GT(e.memory_bytes(), 0);
   EXPECT_GT(e.dem_wall_s(), 0);
   EXPECT_GT(e.total_wall_s(), e.dem_wall_s() * 0.999);
   // The expected error of its numerics, from the accuracy study's tables:
-  // the DEM step of the example (0.4 of the Rayleigh time) costs about 2e-3
-  // of a Hertz contact time (second order: 0.0125 f^2).
+  // the DEM step of the example (0.1 of the Rayleigh time) costs about
+  // 1.25e-4 of a Hertz contact time (second order: 0.0125 f^2).
   bool dem_step = false;
   for (const auto& x : e.expected_errors()) {
     if (x.knob() != "numerics.dem.time_step_fraction" || x.measure().find("Hertz") == std::string::npos) continue;
     dem_step = true;
-    EXPECT_EQ(x.setting(), "0.4");
-    EXPECT_NEAR(x.error(), 2.0e-3, 1e-4);
+    EXPECT_EQ(x.setting(), "0.1");
+    EXPECT_NEAR(x.error(), 1.25e-4, 1e-5);
   }
   EXPECT_TRUE(dem_step);
   // Nothing was queued.

@@ -29,8 +29,8 @@ struct TempDir : test_support::TempDir {
   TempDir() : test_support::TempDir("sonodem-paper") {}
 };
 
-// The example as the CLI prints it, with a short end time and snapshots in
-// that window; everything else (54 clusters, the crucible, the numerics)
+// The example as the CLI prints it, with a short end time, the clusters
+// released at 0 and snapshots in that window; everything else (54 clusters, the crucible, the numerics)
 // is the paper's.
 void write_short_paper(const TempDir& dir, const std::string& name, double gamma) {
   ASSERT_EQ(run_command(kCli + " scene example paper > " + dir / "example.json"), 0);
@@ -38,6 +38,7 @@ void write_short_paper(const TempDir& dir, const std::string& name, double gamma
   const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   v1::Scene scene = io::parse_scene_json(json);
   scene.set_end_time_s(1e-6);
+  scene.mutable_particles()->set_release_time_s(0);  // the clusters from the start of this short window
   scene.mutable_outputs()->clear_snapshot_times_s();
   scene.mutable_outputs()->add_snapshot_times_s(5e-7);
   scene.mutable_outputs()->clear_field_snapshot_times_s();

@@ -36,7 +36,8 @@ import sys
 import tempfile
 
 KNOBS = ["acoustic_grid", "stencil_order", "courant_fraction", "bubble_tolerance", "bubble_model",
-         "dem_time_step", "contact_law", "probe_sampling", "coupled", "calibration"]
+         "dem_time_step", "contact_law", "probe_sampling", "coupled", "outcome_grid", "outcome_courant",
+         "outcome_bubble_model", "outcome_dem_step", "calibration"]
 COLUMNS = ["knob", "case", "value", "value_number", "value_unit", "error", "error_metric", "reference", "wall_s",
            "speedup", "observed_order", "baseline", "is_reference", "pareto", "note"]
 

@@ -1,9 +1,8 @@
 // The `paper-plus` example scene (io/example_scenes.cpp): the `paper` scene
 // with Keller-Miksis bubbles and, besides the paper scene's fluid forces,
-// the pressure-gradient and added-mass forces. It must validate, record
-// what it adds among the effects a result lists, and stay the paper scene
-// in everything else (a change to `paper` shows up here until paper-plus
-// follows it).
+// the added-mass force. It must validate, record what it adds among the
+// effects a result lists, and stay the paper scene in everything else (it
+// is made from `paper`; this holds whoever changes how).
 #include <google/protobuf/util/message_differencer.h>
 #include <gtest/gtest.h>
 
@@ -48,14 +47,15 @@ TEST(PaperPlusScene, IsListedValidatesAndRecordsAddedMassAndKellerMiksis) {
   EXPECT_FALSE(plan_effects(paper.resolved).fluid_forces.has(dem::FluidForce::kAddedMass));
 }
 
-TEST(PaperPlusScene, IsThePaperSceneWithKellerMiksisAndTwoMoreForces) {
+TEST(PaperPlusScene, IsThePaperSceneWithKellerMiksisAndAddedMass) {
   const io::PreparedScene paper = prepared("paper");
   const io::PreparedScene plus = prepared("paper-plus");
   ASSERT_TRUE(paper.violations.empty() && plus.violations.empty());
-  // Its forces: the paper scene's, plus pressure_gradient and added_mass.
+  // Its forces: the paper scene's (pressure_gradient among them), plus added_mass.
   std::set<std::string> expected(paper.validated.effects().fluid_forces().begin(),
                                  paper.validated.effects().fluid_forces().end());
-  expected.insert({"pressure_gradient", "added_mass"});
+  EXPECT_TRUE(expected.count("pressure_gradient")) << "the paper's Table III has it";
+  expected.insert("added_mass");
   const std::set<std::string> forces(plus.validated.effects().fluid_forces().begin(),
                                      plus.validated.effects().fluid_forces().end());
   EXPECT_EQ(forces, expected);
