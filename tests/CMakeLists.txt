@@ -64,7 +64,8 @@ if(SERVICE_TEST_SOURCES)
   target_link_libraries(sonodem_service_tests PRIVATE sonodem_service sonodem_reflection_client GTest::gtest_main)
   target_compile_definitions(sonodem_service_tests PRIVATE
     SONODEM_SERVER_BIN="$<TARGET_FILE:sonodem-server>"
-    SONODEM_CLI_BIN="$<TARGET_FILE:sonodem>")
+    SONODEM_CLI_BIN="$<TARGET_FILE:sonodem>"
+    SONODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(sonodem_service_tests sonodem-server sonodem)
   gtest_discover_tests(sonodem_service_tests DISCOVERY_TIMEOUT 60
     PROPERTIES TIMEOUT 300)

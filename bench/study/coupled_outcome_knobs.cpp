@@ -219,11 +219,17 @@ std::shared_ptr<const OutcomeRun> run_outcome(const StudyOptions& o, const Setti
     run->error = e.what();
     run->dem_s = std::chrono::duration<double>(Clock::now() - t0).count();
   }
+  // Each run's outcome as it ends, so a long study is read while it runs.
   int broken = 0;
-  for (const auto& c : run->clusters) broken += c.broken ? 1 : 0;
+  std::string which;
+  for (std::size_t c = 0; c < run->clusters.size(); ++c) {
+    if (!run->clusters[c].broken) continue;
+    ++broken;
+    which += fmt::format("{}{}", which.empty() ? "" : " ", c + 1);
+  }
   fmt::print(stderr, "  outcome: gamma {:g}, {}: {}\n", gamma, set.label,
-             run->error.empty() ? fmt::format("{} of {} clusters broken; acoustic {:.1f} s, DEM {:.1f} s", broken,
-                                              run->clusters.size(), run->acoustic_s, run->dem_s)
+             run->error.empty() ? fmt::format("{} of {} clusters broken; acoustic {:.1f} s, DEM {:.1f} s; broken: {}",
+                                              broken, run->clusters.size(), run->acoustic_s, run->dem_s, which)
                                 : "failed: " + run->error);
   slot = run;
   return slot;

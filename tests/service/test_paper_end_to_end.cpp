@@ -88,6 +88,23 @@ TEST(PaperEndToEnd, SubmitWatchFetchPlotAndReuseTheAcousticsForAnotherGamma) {
   ASSERT_EQ(run_command(cli + " status " + first + " -o json", &out), 0);
   EXPECT_NE(out.find("\"acoustic.reused\": 0"), std::string::npos) << out;
   EXPECT_TRUE(std::filesystem::exists(server.data_dir() / "acoustic-cache"));
+
+  // The main job's last step: the comparison with the paper reads both
+  // files (gamma order checked) and prints the paper's Table VI beside the
+  // trace and both cluster matrices. This 1 us window has no valley near
+  // the paper's, so those cells say none.
+  ASSERT_EQ(run_command(cli + " download job-000002 -o " + dir / "paper-gamma2.h5" + " 2>/dev/null"), 0);
+  const std::string script = std::string(SONODEM_SOURCE_DIR) + "/bench/paper_comparison.py";
+  ASSERT_EQ(run_command("/usr/bin/python3 " + script + " " + dir / "paper.h5" + " " + dir / "paper-gamma2.h5" + " 2>&1",
+                        &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("| v8 | 0.235 | -17.40 | p8 | 0.237 | 1.33 | 18.73 | none"), std::string::npos) << out;
+  EXPECT_NE(out.find("of 54 broken"), std::string::npos) << out;
+  EXPECT_NE(run_command("/usr/bin/python3 " + script + " " + dir / "paper-gamma2.h5" + " " + dir / "paper.h5" + " 2>&1",
+                        &out),
+            0)
+      << "the gammas swapped are refused: " << out;
 }
 
 }  // namespace
