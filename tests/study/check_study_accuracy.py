@@ -23,6 +23,10 @@ convergence the study measures must be what the numerics promise:
   step and its observed order is 2 +- 0.3 (velocity Verlet; measured 2.00);
 - every row of every knob has a finite positive wall time, every case a
   baseline with speed-up 1, and no run failed;
+- the outcome knobs (the `paper` example cut to 3 positions and 10 us):
+  a broken-or-not row per setting and gamma, its error a fraction of the
+  clusters, and the per-cluster CSV with a row per cluster, setting and
+  gamma;
 - the quick study takes under 120 s (CI's budget; it takes ~20 s on the
   project's 2 shared cores).
 """
@@ -171,6 +175,26 @@ def main():
         check(abs(order - 2) <= 0.3, f"Hertz impact observed order {order}, expected 2 +- 0.3")
         clusters = [r for r in knob_rows["dem_time_step"] if r["case"].startswith("55-particle cluster")]
         check(len(clusters) >= 6, "the DEM knob lacks the cluster cases")
+    # The outcome knobs: per gamma, each part of the outcome has a row per
+    # setting, the broken-or-not error is a fraction of the clusters, the
+    # reference differs from itself nowhere, and the per-cluster CSV has a
+    # row per cluster, setting and gamma (the quick scene's 3 clusters).
+    for knob, settings in (("outcome_grid", 3), ("outcome_courant", 2), ("outcome_bubble_model", 2),
+                           ("outcome_dem_step", 3)):
+        if knob not in knob_rows:
+            continue
+        for gamma in ("0.2", "2"):
+            broken = [r for r in knob_rows[knob] if r["case"] == f"gamma {gamma}: which clusters break"]
+            check(len(broken) == settings, f"{knob}: {len(broken)} broken-or-not rows for gamma {gamma}")
+            for r in broken:
+                e = number(r["error"])
+                check(r["is_reference"] == "1" or 0 <= e <= 1, f"{knob} / {r['value']}: error {r['error']}")
+        path = os.path.join(out, knob + "_clusters.csv")
+        if check(os.path.exists(path), f"{path} missing"):
+            header, rows = read_csv(path)
+            check(header[:3] == ["gamma_j_m2", "setting", "cluster"], f"{knob}_clusters.csv columns {header}")
+            check(len(rows) == 2 * settings * 3, f"{knob}_clusters.csv has {len(rows)} rows, not {2 * settings * 3}")
+            check(all(r["broken"] in ("0", "1") for r in rows), f"{knob}_clusters.csv: broken is not 0 or 1")
     if "calibration" in knob_rows:
         for r in knob_rows["calibration"]:
             check(math.isfinite(number(r["error"])), f"calibration / {r['value']}: no prediction error")
