@@ -18,6 +18,7 @@ as Markdown:
 
 The paper's numbers are typed in from its Table VI; nothing here is fitted.
 """
+import json
 import sys
 
 import h5py
@@ -52,7 +53,6 @@ def breakup_time(f, group):
 
 
 def scene_of(f):
-    import json
     return json.loads(f["parameters/scene"][()])
 
 

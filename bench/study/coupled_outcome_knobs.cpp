@@ -78,6 +78,11 @@ struct OutcomeRun {
   double wall_s() const { return acoustic_s + dem_s; }
 };
 
+int broken_count(const OutcomeRun& run) {
+  return static_cast<int>(std::count_if(run.clusters.begin(), run.clusters.end(),
+                                        [](const ClusterOutcome& c) { return c.broken; }));
+}
+
 // The record of each acoustic setting, kept for the rest of the process so
 // the second gamma and every DEM step replay it (one thread: the study
 // runs its scenes one after another).
@@ -220,16 +225,14 @@ std::shared_ptr<const OutcomeRun> run_outcome(const StudyOptions& o, const Setti
     run->dem_s = std::chrono::duration<double>(Clock::now() - t0).count();
   }
   // Each run's outcome as it ends, so a long study is read while it runs.
-  int broken = 0;
   std::string which;
   for (std::size_t c = 0; c < run->clusters.size(); ++c) {
-    if (!run->clusters[c].broken) continue;
-    ++broken;
-    which += fmt::format("{}{}", which.empty() ? "" : " ", c + 1);
+    if (run->clusters[c].broken) which += fmt::format("{}{}", which.empty() ? "" : " ", c + 1);
   }
   fmt::print(stderr, "  outcome: gamma {:g}, {}: {}\n", gamma, set.label,
              run->error.empty() ? fmt::format("{} of {} clusters broken; acoustic {:.1f} s, DEM {:.1f} s; broken: {}",
-                                              broken, run->clusters.size(), run->acoustic_s, run->dem_s, which)
+                                              broken_count(*run), run->clusters.size(), run->acoustic_s, run->dem_s,
+                                              which)
                                 : "failed: " + run->error);
   slot = run;
   return slot;
@@ -249,20 +252,29 @@ std::string names(const std::vector<std::string>& list, std::size_t most = 8) {
   return out;
 }
 
+// The largest of a set of per-cluster differences, and which cluster.
+struct Worst {
+  double value = 0;
+  std::string at;
+  void offer(double v, const std::string& cluster) {
+    if (v >= value) {
+      value = v;
+      at = cluster;
+    }
+  }
+};
+
 // Where a setting's outcome differs from the reference's, cluster by
 // cluster.
 struct Comparison {
   std::vector<std::string> broken_differs;  // "cluster_0003 (broken; intact at the reference)"
   std::vector<double> breakup_shift_s;      // |t_b - t_b,ref| of the clusters broken in both
-  double breakup_shift_max_s = 0;
-  std::string breakup_shift_max_at;
+  Worst breakup_shift_s_max;
   std::vector<double> d_agg_rel;  // |D_agg / D_agg,ref - 1| of every cluster
-  double d_agg_rel_max = 0;
-  std::string d_agg_rel_max_at;
+  Worst d_agg_rel_max;
   int subclusters_differ = 0;
   std::vector<double> swing_rel;  // |S / S_ref - 1| of every cluster with a swing at the reference
-  double swing_rel_max = 0;
-  std::string swing_rel_max_at;
+  Worst swing_rel_max;
 };
 
 Comparison compare(const OutcomeRun& run, const OutcomeRun& ref) {
@@ -277,27 +289,18 @@ Comparison compare(const OutcomeRun& run, const OutcomeRun& ref) {
     if (a.breakup_time_s >= 0 && b.breakup_time_s >= 0) {
       const double shift = std::abs(a.breakup_time_s - b.breakup_time_s);
       c.breakup_shift_s.push_back(shift);
-      if (shift >= c.breakup_shift_max_s) {
-        c.breakup_shift_max_s = shift;
-        c.breakup_shift_max_at = a.name;
-      }
+      c.breakup_shift_s_max.offer(shift, a.name);
     }
     if (b.final_d_agg > 0) {
       const double rel = std::abs(a.final_d_agg / b.final_d_agg - 1);
       c.d_agg_rel.push_back(rel);
-      if (rel >= c.d_agg_rel_max) {
-        c.d_agg_rel_max = rel;
-        c.d_agg_rel_max_at = a.name;
-      }
+      c.d_agg_rel_max.offer(rel, a.name);
     }
     if (a.final_subclusters != b.final_subclusters) ++c.subclusters_differ;
     if (b.largest_swing_m_s > 0) {
       const double rel = std::abs(a.largest_swing_m_s / b.largest_swing_m_s - 1);
       c.swing_rel.push_back(rel);
-      if (rel >= c.swing_rel_max) {
-        c.swing_rel_max = rel;
-        c.swing_rel_max_at = a.name;
-      }
+      c.swing_rel_max.offer(rel, a.name);
     }
   }
   return c;
@@ -344,29 +347,36 @@ KnobResult outcome_knob(const StudyOptions& o, std::string name, std::string tit
       throw std::runtime_error(fmt::format("{}: the reference run ({}, gamma {:g}) failed: {}", k.name,
                                            ladder.back().label, gamma, ref.error));
     }
-    struct Part {
-      std::string what, metric;
-      bool acoustic_only;
+    enum class Part { kBroken, kBreakupTime, kDagg, kSubclusters, kSwing };
+    struct PartSpec {
+      Part part;
+      const char* what;
+      const char* metric;
     };
-    const std::vector<Part> parts = {
-        {"which clusters break", "fraction of the clusters whose broken-or-not differs", false},
-        {"breakup time", "median |t_b - t_b,ref| of the clusters broken in both [us]", false},
-        {"final D_agg", "median |D_agg / D_agg,ref - 1| over the clusters", false},
-        {"sub-cluster count", "fraction of the clusters whose final sub-cluster count differs", false},
-        {"largest dR/dt swing", "median |swing / swing_ref - 1| over the clusters", true},
+    static constexpr PartSpec kParts[] = {
+        {Part::kBroken, "which clusters break", "fraction of the clusters whose broken-or-not differs"},
+        {Part::kBreakupTime, "breakup time", "median |t_b - t_b,ref| of the clusters broken in both [us]"},
+        {Part::kDagg, "final D_agg", "median |D_agg / D_agg,ref - 1| over the clusters"},
+        {Part::kSubclusters, "sub-cluster count", "fraction of the clusters whose final sub-cluster count differs"},
+        {Part::kSwing, "largest dR/dt swing", "median |swing / swing_ref - 1| over the clusters"},
     };
+    // Each setting against the reference, once for all parts.
+    std::vector<Comparison> against_ref(ladder.size());
+    for (std::size_t i = 0; i < ladder.size(); ++i) {
+      const OutcomeRun& run = *runs.at({gamma, i});
+      if (run.error.empty()) against_ref[i] = compare(run, ref);
+    }
     const double n = static_cast<double>(ref.clusters.size());
-    for (const Part& part : parts) {
-      if (part.acoustic_only && !acoustic_knob) continue;  // the DEM step cannot change the trace
-      const std::size_t first = k.rows.size();
+    for (const PartSpec& spec : kParts) {
+      if (spec.part == Part::kSwing && !acoustic_knob) continue;  // the DEM step cannot change the trace
       for (std::size_t i = 0; i < ladder.size(); ++i) {
         const OutcomeRun& run = *runs.at({gamma, i});
         Row r;
-        r.case_name = fmt::format("gamma {:g}: {}", gamma, part.what);
+        r.case_name = fmt::format("gamma {:g}: {}", gamma, spec.what);
         r.value = ladder[i].label;
         r.value_number = values[i];
         r.value_unit = value_unit;
-        r.error_metric = part.metric;
+        r.error_metric = spec.metric;
         r.reference = reference;
         r.wall_s = run.wall_s();
         r.is_reference = i + 1 == ladder.size();
@@ -375,55 +385,54 @@ KnobResult outcome_knob(const StudyOptions& o, std::string name, std::string tit
           k.rows.push_back(r);
           continue;
         }
-        const Comparison c = compare(run, ref);
-        int broken = 0;
-        for (const auto& cl : run.clusters) broken += cl.broken ? 1 : 0;
-        if (part.what == "which clusters break") {
-          r.error = static_cast<double>(c.broken_differs.size()) / n;
-          r.note = fmt::format("{} of {} broken{}", broken, run.clusters.size(),
-                               c.broken_differs.empty() ? std::string()
-                                                        : "; differs at " + names(c.broken_differs, 6));
-        } else if (part.what == "breakup time") {
-          r.error = median(c.breakup_shift_s) * 1e6;
-          r.note = c.breakup_shift_s.empty()
-                       ? std::string("no cluster broke in both")
-                       : fmt::format("{} broken in both; the largest shift {:.3g} us ({})", c.breakup_shift_s.size(),
-                                     c.breakup_shift_max_s * 1e6, c.breakup_shift_max_at);
-        } else if (part.what == "final D_agg") {
-          r.error = median(c.d_agg_rel);
-          r.note = fmt::format("the largest {:.3g} ({})", c.d_agg_rel_max, c.d_agg_rel_max_at);
-        } else if (part.what == "sub-cluster count") {
-          r.error = c.subclusters_differ / n;
-          r.note = fmt::format("{} of {} differ", c.subclusters_differ, run.clusters.size());
-        } else {
-          r.error = median(c.swing_rel);
-          r.note = fmt::format("the largest {:.3g} ({}); cells out of the bubble model's range {:g}, largest "
-                               "|dR/dt|/c {:.3g}",
-                               c.swing_rel_max, c.swing_rel_max_at, run.cells_out_of_validity, run.max_wall_mach);
-        }
-        if (part.what == "which clusters break") {
-          r.note += fmt::format("; acoustic {:.1f} s, DEM {:.1f} s", run.acoustic_s, run.dem_s);
+        const Comparison& c = against_ref[i];
+        switch (spec.part) {
+          case Part::kBroken:
+            r.error = static_cast<double>(c.broken_differs.size()) / n;
+            r.note = fmt::format("{} of {} broken{}; acoustic {:.1f} s, DEM {:.1f} s", broken_count(run),
+                                 run.clusters.size(),
+                                 c.broken_differs.empty() ? std::string() : "; differs at " + names(c.broken_differs, 6),
+                                 run.acoustic_s, run.dem_s);
+            break;
+          case Part::kBreakupTime:
+            r.error = median(c.breakup_shift_s) * 1e6;
+            r.note = c.breakup_shift_s.empty()
+                         ? std::string("no cluster broke in both")
+                         : fmt::format("{} broken in both; the largest shift {:.3g} us ({})", c.breakup_shift_s.size(),
+                                       c.breakup_shift_s_max.value * 1e6, c.breakup_shift_s_max.at);
+            break;
+          case Part::kDagg:
+            r.error = median(c.d_agg_rel);
+            r.note = fmt::format("the largest {:.3g} ({})", c.d_agg_rel_max.value, c.d_agg_rel_max.at);
+            break;
+          case Part::kSubclusters:
+            r.error = c.subclusters_differ / n;
+            r.note = fmt::format("{} of {} differ", c.subclusters_differ, run.clusters.size());
+            break;
+          case Part::kSwing:
+            r.error = median(c.swing_rel);
+            r.note = fmt::format("the largest {:.3g} ({}); cells out of the bubble model's range {:g}, largest "
+                                 "|dR/dt|/c {:.3g}",
+                                 c.swing_rel_max.value, c.swing_rel_max.at, run.cells_out_of_validity,
+                                 run.max_wall_mach);
+            break;
         }
         k.rows.push_back(r);
       }
       k.rows.back().baseline = true;
-      (void)first;
     }
     // The verdict: from which level on the same clusters break as at the
     // finest, and whether the two finest levels agree at all.
     std::string levels;
     std::size_t settled = ladder.size() - 1;
     for (std::size_t i = ladder.size(); i-- > 0;) {
-      const OutcomeRun& run = *runs.at({gamma, i});
-      if (!run.error.empty() || !compare(run, ref).broken_differs.empty()) break;
+      if (!runs.at({gamma, i})->error.empty() || !against_ref[i].broken_differs.empty()) break;
       settled = i;
     }
     for (std::size_t i = 0; i < ladder.size(); ++i) {
       const OutcomeRun& run = *runs.at({gamma, i});
-      int broken = 0;
-      for (const auto& cl : run.clusters) broken += cl.broken ? 1 : 0;
       levels += fmt::format("{}{} {}", i ? ", " : "", ladder[i].label,
-                            run.error.empty() ? fmt::format("{}", broken) : std::string("failed"));
+                            run.error.empty() ? fmt::format("{}", broken_count(run)) : std::string("failed"));
     }
     const bool finest_two_agree = settled + 1 < ladder.size();
     k.findings.push_back(fmt::format(

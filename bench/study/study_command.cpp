@@ -207,7 +207,9 @@ void write_csv(const std::filesystem::path& file, const std::vector<KnobResult>&
 }
 
 bool plot_knob(const KnobResult& knob, const std::filesystem::path& png) {
-  static constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
+  // Ten distinct colours: the outcome knobs have up to nine cases a plot.
+  static constexpr const char* kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e",
+                                             "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
   std::string pattern = (std::filesystem::temp_directory_path() / "sonodem-study-XXXXXX").string();
   if (!mkdtemp(pattern.data())) {
     fmt::print(stderr, "sonodem-study: cannot create a temporary directory for {}\n", png.string());

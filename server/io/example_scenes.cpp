@@ -6,8 +6,31 @@
 
 namespace sonodem::io {
 
-const std::vector<ExampleScene>& example_scenes() {
-  static std::vector<ExampleScene> scenes = {
+namespace {
+
+// The `paper` scene plus what the paper leaves out, made from `paper`
+// itself so the two cannot drift apart: the bubbles compressible
+// (Keller-Miksis, valid to |dR/dt|/c of about 0.3, where the paper's
+// Rayleigh-Plesset stops at 0.1) and the added-mass force, which for
+// particles only 1.09 times as dense as the melt is as large as the
+// pressure-gradient force.
+ExampleScene paper_plus(const ExampleScene& paper) {
+  v1::Scene plus = parse_scene_json(paper.json);
+  plus.set_name("paper-plus");
+  plus.set_description(
+      "The `paper` scene (Manoylov et al. 2017; its crucible, sonotrode, bubbles, clusters, window and numerics) "
+      "with what the paper leaves out: compressible Keller-Miksis bubbles instead of Rayleigh-Plesset, and besides "
+      "the paper's Table III forces the added-mass force (C_A = 1/2), which for particles only 1.09 times as dense "
+      "as the melt is as large as the pressure-gradient force.");
+  plus.mutable_effects()->set_bubbles("keller_miksis");
+  plus.mutable_effects()->add_fluid_forces("added_mass");
+  return {"paper-plus",
+          "the paper scene with Keller-Miksis bubbles and, besides the paper's forces, added mass (not in the paper)",
+          scene_to_json(plus) + "\n"};
+}
+
+std::vector<ExampleScene> make_example_scenes() {
+  std::vector<ExampleScene> scenes = {
       {"single-bubble",
        "one 10 um hydrogen bubble in liquid Al at 973 K, driven at 17.7 kHz and 0.15 MPa "
        "(Rayleigh-Plesset), 10 periods",
@@ -203,29 +226,15 @@ const std::vector<ExampleScene>& example_scenes() {
 }
 )"},
   };
-  // The paper plus what it leaves out, made from `paper` itself so the two
-  // cannot drift apart: the bubbles compressible (Keller-Miksis, valid to
-  // |dR/dt|/c of about 0.3, where the paper's Rayleigh-Plesset stops at
-  // 0.1) and the added-mass force, which for particles only 1.09 times as
-  // dense as the melt is as large as the pressure-gradient force.
-  static const bool with_paper_plus = [] {
-    const auto paper = std::find_if(scenes.begin(), scenes.end(), [](const ExampleScene& e) { return e.name == "paper"; });
-    v1::Scene plus = parse_scene_json(paper->json);
-    plus.set_name("paper-plus");
-    plus.set_description(
-        "The `paper` scene (Manoylov et al. 2017; its crucible, sonotrode, bubbles, clusters, window and numerics) "
-        "with what the paper leaves out: compressible Keller-Miksis bubbles instead of Rayleigh-Plesset, and besides "
-        "the paper's Table III forces the added-mass force (C_A = 1/2), which for particles only 1.09 times as dense "
-        "as the melt is as large as the pressure-gradient force.");
-    plus.mutable_effects()->set_bubbles("keller_miksis");
-    plus.mutable_effects()->add_fluid_forces("added_mass");
-    scenes.push_back({"paper-plus",
-                      "the paper scene with Keller-Miksis bubbles and, besides the paper's forces, added mass (not in "
-                      "the paper)",
-                      scene_to_json(plus) + "\n"});
-    return true;
-  }();
-  (void)with_paper_plus;
+  const auto paper = std::find_if(scenes.begin(), scenes.end(), [](const ExampleScene& e) { return e.name == "paper"; });
+  scenes.push_back(paper_plus(*paper));
+  return scenes;
+}
+
+}  // namespace
+
+const std::vector<ExampleScene>& example_scenes() {
+  static const std::vector<ExampleScene> scenes = make_example_scenes();
   return scenes;
 }
 
