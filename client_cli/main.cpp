@@ -8,6 +8,7 @@
 #include <cstdlib>
 
 #include "bench_command.hpp"
+#include "bench_dem_command.hpp"
 #include "cli_common.hpp"
 #include "local_commands.hpp"
 #include "plot_command.hpp"
@@ -117,6 +118,24 @@ int main(int argc, char** argv) {
   auto* bench_acoustic = bench->add_subcommand("acoustic", "acoustic stage vs this machine's memory bandwidth");
   bench_acoustic->add_option("--grid-spacing-m", bench_opts.grid_spacing_m, "cell size")->capture_default_str();
   bench_acoustic->add_option("--steps", bench_opts.steps, "steps timed")->check(CLI::Range(1, 100000))->capture_default_str();
+  DemBenchOptions dem_bench_opts;
+  auto* bench_dem = bench->add_subcommand("dem", "DEM stage: particle-steps and contact-steps per second");
+  bench_dem->add_option("--workload", dem_bench_opts.workloads, "dense, broken, coupled (repeatable)")
+      ->check(CLI::IsMember({"dense", "broken", "coupled"}))
+      ->capture_default_str();
+  bench_dem->add_option("--threads", dem_bench_opts.threads, "thread counts (repeatable)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  bench_dem->add_option("--repeats", dem_bench_opts.repeats, "runs per row; the fastest is shown")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  bench_dem->add_option("--dense-steps", dem_bench_opts.dense_steps, "steps of the dense workload")
+      ->check(CLI::Range(10, 10000000))
+      ->capture_default_str();
+  bench_dem->add_option("--coupled-window-s", dem_bench_opts.coupled_window_s,
+                        "simulated time of the coupled workload after the release")
+      ->check(CLI::Range(1e-8, 1.3e-4))
+      ->capture_default_str();
 
   // `-o` is taken by the output format, so the issue's `download JOB -o
   // FILE` and `plot ... -o FILE.png` are accepted by rewriting a trailing
@@ -157,6 +176,7 @@ int main(int argc, char** argv) {
     if (*download) return cmd_download(g, job_id, out_path);
     if (*plot) return cmd_plot(g, target, out_path, plot_series);
     if (*bench_acoustic) return cmd_bench_acoustic(g, bench_opts);
+    if (*bench_dem) return cmd_bench_dem(g, dem_bench_opts);
   } catch (const CliError& e) {
     fmt::print(stderr, "sonodem: {}\n", e.what());
     return e.exit_code();

@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "acoustic_stage/acoustic_stage_record.hpp"
+#include "acoustic_stage/in_memory_acoustic_cache.hpp"
 #include "analysis/peak_valley.hpp"
 #include "core/memory_result_sink.hpp"
 #include "core/solver_error.hpp"
@@ -86,22 +87,8 @@ int broken_count(const OutcomeRun& run) {
 // The record of each acoustic setting, kept for the rest of the process so
 // the second gamma and every DEM step replay it (one thread: the study
 // runs its scenes one after another).
-class AcousticMemo final : public AcousticStageCache {
- public:
-  std::optional<AcousticStageRecord> load(const std::string& key, const StopRequested&) override {
-    const auto it = records_.find(key);
-    if (it == records_.end()) return std::nullopt;
-    return it->second;
-  }
-  void store(const std::string& key, const AcousticStageRecord& record) override { records_[key] = record; }
-  void release(const std::string&) override {}
-
- private:
-  std::map<std::string, AcousticStageRecord> records_;
-};
-
-AcousticMemo& acoustic_memo() {
-  static AcousticMemo memo;
+InMemoryAcousticStageCache& acoustic_memo() {
+  static InMemoryAcousticStageCache memo;
   return memo;
 }
 

@@ -32,6 +32,10 @@ struct DemSettings {
 
 struct StepDiagnostics {
   double max_overlap_ratio = 0;  // max delta / min(R_i, R_j) seen
+  // Pairs whose contact law ran and left them in contact, summed over
+  // every force evaluation: the work count behind contact-steps per second
+  // (`sonodem bench dem`). One add per contact, nothing else.
+  std::int64_t contact_evaluations = 0;
 };
 
 class DemSystem {
@@ -126,6 +130,7 @@ void DemSystem::compute_forces(BodyForce&& body_force) {
         Tangential::template update<Normal>(pair.properties, normal, unit, tangential_increment, pair.history);
     pair.history.normal_force_n = normal.force_n;
     pair.history.contact_radius_m = normal.contact_radius_m;
+    ++diagnostics_.contact_evaluations;
     // P > 0 pushes i away from j.
     const Eigen::Vector3d on_i = -normal_force * unit + tangential;
     p.force_n[i] += on_i;

@@ -256,8 +256,7 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report, Thr
   const std::size_t count = systems_.size();
   std::vector<std::atomic<double>> sim_time(count);
   for (auto& t : sim_time) t.store(0.0);
-  std::vector<double> max_overlap(count, 0.0);
-  std::vector<std::int64_t> steps(count, 0);
+  std::vector<SystemTally> tallies(count);
   // One entry per cluster; a cluster belongs to exactly one system, so the
   // workers write disjoint entries.
   std::vector<ClusterOutcome> outcomes(clusters_.size());
@@ -280,7 +279,7 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report, Thr
       if (slot >= count) break;
       const std::size_t k = order[slot];
       try {
-        run_system(k, sink, control, sink_mutex, sim_time[k], abort, max_overlap[k], steps[k], outcomes);
+        run_system(k, sink, control, sink_mutex, sim_time[k], abort, tallies[k], outcomes);
       } catch (...) {
         std::lock_guard lock(error_mutex);
         if (!error) error = std::current_exception();
@@ -316,16 +315,21 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report, Thr
   });
   if (error) std::rethrow_exception(error);
 
-  std::int64_t total_steps = 0;
+  std::int64_t total_steps = 0, particle_steps = 0, contact_evaluations = 0;
   double overlap = 0;
-  for (std::size_t k = 0; k < count; ++k) {
-    total_steps += steps[k];
-    overlap = std::max(overlap, max_overlap[k]);
+  for (const SystemTally& t : tallies) {
+    total_steps += t.steps;
+    particle_steps += t.particle_steps;
+    contact_evaluations += t.contact_evaluations;
+    overlap = std::max(overlap, t.max_overlap_ratio);
   }
   report.summary["dem.systems"] = static_cast<double>(count);
   report.summary["dem.clusters"] = static_cast<double>(clusters_.size());
   report.summary["dem.time_step_s"] = time_step_s_;
   report.summary["dem.steps"] = static_cast<double>(total_steps);
+  // The work done, for speed per particle and per contact (sonodem bench dem).
+  report.summary["dem.particle_steps"] = static_cast<double>(particle_steps);
+  report.summary["dem.contact_evaluations"] = static_cast<double>(contact_evaluations);
   report.summary["dem.max_overlap_ratio"] = overlap;
   // Over all clusters (the explicit particles count as one): the numbers a
   // sweep's summary table compares.
@@ -374,8 +378,8 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report, Thr
 }
 
 void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& control, std::mutex& sink_mutex,
-                          std::atomic<double>& sim_time, std::atomic<bool>& abort, double& max_overlap_ratio,
-                          std::int64_t& steps, std::vector<ClusterOutcome>& outcomes) {
+                          std::atomic<double>& sim_time, std::atomic<bool>& abort, SystemTally& tally,
+                          std::vector<ClusterOutcome>& outcomes) {
   const System& spec = systems_[index];
   DemSettings settings;
   settings.time_step_s = time_step_s_;
@@ -560,8 +564,10 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
   check_finite();
   flush_buffers();
   sim_time.store(control.stop_requested() ? system.time_s() : end);
-  max_overlap_ratio = system.diagnostics().max_overlap_ratio;
-  steps = system.step_count();
+  tally.max_overlap_ratio = system.diagnostics().max_overlap_ratio;
+  tally.steps = system.step_count();
+  tally.particle_steps = system.step_count() * static_cast<std::int64_t>(system.particles().size());
+  tally.contact_evaluations = system.diagnostics().contact_evaluations;
 }
 
 }  // namespace sonodem::dem

@@ -107,9 +107,16 @@ class DemStage final : public Stage {
     double breakup_time_s = -1;  // < 0: never more pieces than at the start
     double farthest_m = 0;       // the farthest any member got from centre_m (at the analyses)
   };
+  // What one system's run counted, for the run's summary.
+  struct SystemTally {
+    double max_overlap_ratio = 0;
+    std::int64_t steps = 0;
+    std::int64_t particle_steps = 0;       // steps x particles
+    std::int64_t contact_evaluations = 0;  // StepDiagnostics::contact_evaluations
+  };
   void run_system(std::size_t index, ResultSink& sink, RunControl& control, std::mutex& sink_mutex,
-                  std::atomic<double>& sim_time, std::atomic<bool>& abort, double& max_overlap_ratio,
-                  std::int64_t& steps, std::vector<ClusterOutcome>& outcomes);
+                  std::atomic<double>& sim_time, std::atomic<bool>& abort, SystemTally& tally,
+                  std::vector<ClusterOutcome>& outcomes);
 
   Scene scene_;
   std::vector<PulseSignal> traces_;  // per cluster, or empty

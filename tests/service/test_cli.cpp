@@ -11,6 +11,9 @@
 #include <fstream>
 #include <thread>
 
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+
 #include "io/hdf5_result_reader.hpp"
 #include "service/server_process.hpp"
 #include "support/temp_dir.hpp"
@@ -122,6 +125,42 @@ TEST(Cli, SceneListOffersPaperPlusAndItValidatesWithAddedMass) {
   ASSERT_EQ(run_command(kCli + " validate " + dir / "plus.json" + " 2>/dev/null", &out), 0) << out;
   EXPECT_NE(out.find("\"added_mass\""), std::string::npos) << out;
   EXPECT_NE(out.find("\"keller_miksis\""), std::string::npos) << out;
+}
+
+// `bench dem -o json`: one record per workload and thread count, whose
+// counts are the workload's own (checked against what the scenes are, not
+// against a stored output), so a bench that miscounts its work fails here.
+TEST(Cli, BenchDemJsonCountsEachWorkloadsWork) {
+  std::string out;
+  ASSERT_EQ(run_command(kCli + " -o json bench dem --workload dense --workload broken --threads 1 --threads 2 "
+                               "--repeats 1 --dense-steps 40 2>&1",
+                        &out),
+            0)
+      << out;
+  google::protobuf::ListValue records;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(out, &records).ok()) << out;
+  // dense at 1 and 2 threads; broken is one system, so only 1 thread.
+  ASSERT_EQ(records.values_size(), 3) << out;
+  auto field = [&](int k, const char* name) { return records.values(k).struct_value().fields().at(name); };
+  for (int k : {0, 1}) {
+    EXPECT_EQ(field(k, "workload").string_value(), "dense");
+    EXPECT_EQ(field(k, "threads").number_value(), k + 1);
+    EXPECT_EQ(field(k, "systems").number_value(), 54);
+    EXPECT_EQ(field(k, "particles").number_value(), 54 * 55);
+    // At rest every bond of the 55-particle FCC cluster holds: 216 each.
+    EXPECT_EQ(field(k, "contacts").number_value(), 54 * 216);
+    EXPECT_EQ(field(k, "steps").number_value(), 40);
+    const double wall = field(k, "wall_s").number_value();
+    ASSERT_GT(wall, 0);
+    EXPECT_NEAR(field(k, "particle_steps_per_s").number_value() * wall, 54 * 55 * 40, 1e-6 * 54 * 55 * 40);
+    EXPECT_NEAR(field(k, "contact_steps_per_s").number_value() * wall, 54 * 216 * 41, 1e-6 * 54 * 216 * 41);
+  }
+  EXPECT_EQ(field(2, "workload").string_value(), "broken");
+  EXPECT_EQ(field(2, "particles").number_value(), 55);
+  // The 100 m/s pulse shatters the cluster: far fewer contacts than 216 on average.
+  EXPECT_LT(field(2, "contacts").number_value(), 50);
+  EXPECT_GT(field(2, "contacts").number_value(), 0);
+  EXPECT_EQ(run_command(kCli + " bench dem --workload nonsense 2>/dev/null"), 2);
 }
 
 TEST(Cli, SubmitWaitStatusResultsDownloadPlotAgainstServer) {
