@@ -29,7 +29,11 @@ Scene pulsed_cluster(const std::string& normal, const std::string& tangential) {
   return s;
 }
 
-// Two particles meeting off-centre, so the tangential law works too.
+// Two particles meeting off-centre, so the tangential law works too: they
+// touch at about 0.7 us (centres 0.8 r apart sideways) and the record's 2 us
+// hold the impact and what follows. (They started 2.4 r apart until
+// 2026-12-17 and never met within the run, so the contact laws were not in
+// these records: the summary's dem.contact_evaluations showed it.)
 Scene oblique_impact(const std::string& normal, const std::string& tangential) {
   Scene s;
   s.effects.bubbles = "off";
@@ -38,9 +42,9 @@ Scene oblique_impact(const std::string& normal, const std::string& tangential) {
   s.effects.tangential_contact = tangential;
   const double r = s.particles.radius_m;
   ExplicitParticle a, b;
-  a.position_m = {-1.2 * r, 0.4 * r, 0};
+  a.position_m = {-1.0 * r, 0.4 * r, 0};
   a.velocity_m_s = {0.6, 0, 0};
-  b.position_m = {1.2 * r, -0.4 * r, 0};
+  b.position_m = {1.0 * r, -0.4 * r, 0};
   b.velocity_m_s = {-0.6, 0, 0};
   b.angular_velocity_rad_s = {0, 0, 2e4};
   s.particles.explicit_particles = {a, b};

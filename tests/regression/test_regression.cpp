@@ -37,6 +37,11 @@ TEST_P(Regression, OutputsMatchTheStoredRecord) {
   control.threads = c.threads;
   const RunReport report = run_simulation(c.scene, sink, control);
   ASSERT_EQ(sink.non_finite_values(), 0u);
+  // A DEM case that never brings two particles into contact would record
+  // nothing of the contact laws it names.
+  if (const auto it = report.summary.find("dem.contact_evaluations"); it != report.summary.end()) {
+    EXPECT_GT(it->second, 0) << c.name << ": no contact in the whole run";
+  }
   const RegressionRecord actual = record_run(sink, report);
   const std::filesystem::path file = std::filesystem::path(SONODEM_REGRESSION_DATA_DIR) / (c.name + ".txt");
 

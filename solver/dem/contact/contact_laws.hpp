@@ -108,4 +108,5 @@ struct ThorntonYinTangential {
 
 }  // namespace sonodem::dem
 
+#include "dem/contact/normal_laws_inl.hpp"
 #include "dem/contact/thornton_yin_inl.hpp"
