@@ -72,19 +72,38 @@ void FluidCoupling::apply_effective_mass(ParticleArrays& p) const {
   }
 }
 
+void FluidCoupling::signals_at(double time_s, SignalsAt& out) const {
+  if (out.time_s == time_s) return;
+  out.time_s = time_s;
+  out.pulse.resize(fields_.size());
+  for (std::size_t k = 0; k < fields_.size(); ++k) out.pulse[k] = fields_[k].signal().at(time_s);
+  out.flow_velocity.resize(acoustic_flow_.size());
+  out.flow_rate.resize(acoustic_flow_.size());
+  for (std::size_t k = 0; k < acoustic_flow_.size(); ++k) {
+    acoustic_flow_[k].at(time_s, out.flow_velocity[k], out.flow_rate[k]);
+  }
+}
+
 void FluidCoupling::add(int cluster, const Eigen::Vector3d& x, const Eigen::Vector3d& v, const Eigen::Vector3d& w,
                         double radius_m, double mass_kg, double time_s, Eigen::Vector3d& force,
+                        Eigen::Vector3d& torque) const {
+  SignalsAt now;
+  signals_at(time_s, now);
+  add(now, cluster, x, v, w, radius_m, mass_kg, force, torque);
+}
+
+void FluidCoupling::add(const SignalsAt& now, int cluster, const Eigen::Vector3d& x, const Eigen::Vector3d& v,
+                        const Eigen::Vector3d& w, double radius_m, double mass_kg, Eigen::Vector3d& force,
                         Eigen::Vector3d& torque) const {
   if (buoyancy_) {
     force += gravity_buoyancy_force(mass_kg, particle_density_kg_m3_, fluid_density_kg_m3_, gravity_m_s2_);
   }
   if (!reads_fluid_) return;
-  FluidSample fluid = fields_[cluster].sample(x, time_s);
+  const auto c = static_cast<std::size_t>(cluster);
+  FluidSample fluid = fields_[c].sample(x, now.pulse[c]);
   if (!acoustic_flow_.empty()) {
-    Eigen::Vector3d velocity, rate;
-    acoustic_flow_[static_cast<std::size_t>(cluster)].at(time_s, velocity, rate);
-    fluid.velocity += velocity;
-    fluid.material_derivative += rate;
+    fluid.velocity += now.flow_velocity[c];
+    fluid.material_derivative += now.flow_rate[c];
   }
   if (drag_) force += di_felice_drag_force(fluid, v, radius_m, void_fraction_);
   if (pressure_gradient_) force += pressure_gradient_force(fluid, mass_kg, particle_density_kg_m3_);

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <vector>
 
 #include "coupling/pulse_field.hpp"
@@ -51,7 +52,24 @@ class FluidCoupling {
   // the fluid it drags along. Without added_mass it changes nothing.
   void apply_effective_mass(ParticleArrays& particles) const;
 
-  // Adds the fluid forces and torques on one particle of cluster `cluster`.
+  // The time-dependent part of the fluid, per cluster, at one time: U and
+  // dU/dt of each pulse, and the acoustic flow with its rate. Looked up
+  // once per step for all particles (a table search per particle was a
+  // tenth of a coupled run's DEM time).
+  struct SignalsAt {
+    double time_s = std::numeric_limits<double>::quiet_NaN();  // NaN: not yet evaluated
+    std::vector<PulseSignal::Value> pulse;
+    std::vector<Eigen::Vector3d> flow_velocity, flow_rate;
+  };
+  // Fills `out` for time t (a no-op when it already holds t).
+  void signals_at(double time_s, SignalsAt& out) const;
+
+  // Adds the fluid forces and torques on one particle of cluster `cluster`,
+  // at the time `now` was evaluated for.
+  void add(const SignalsAt& now, int cluster, const Eigen::Vector3d& x, const Eigen::Vector3d& v,
+           const Eigen::Vector3d& w, double radius_m, double mass_kg, Eigen::Vector3d& force,
+           Eigen::Vector3d& torque) const;
+  // The same for one particle at time t (evaluates the signals itself).
   void add(int cluster, const Eigen::Vector3d& x, const Eigen::Vector3d& v, const Eigen::Vector3d& w,
            double radius_m, double mass_kg, double time_s, Eigen::Vector3d& force,
            Eigen::Vector3d& torque) const;

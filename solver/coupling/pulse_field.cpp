@@ -83,7 +83,7 @@ Eigen::Vector3d PulseField::velocity(const Eigen::Vector3d& x_m, double time_s) 
   return (u * q / r) * offset;
 }
 
-FluidSample PulseField::sample(const Eigen::Vector3d& x_m, double time_s) const {
+FluidSample PulseField::sample(const Eigen::Vector3d& x_m, const PulseSignal::Value& U) const {
   FluidSample s;
   s.density = density_kg_m3_;
   s.viscosity = viscosity_pa_s_;
@@ -91,7 +91,6 @@ FluidSample PulseField::sample(const Eigen::Vector3d& x_m, double time_s) const 
   const double r = offset.norm();
   if (!(r > 0.0)) return s;  // centre: v = 0, Dv/Dt = 0
   const Eigen::Vector3d r_hat = offset / r;
-  const PulseSignal::Value U = signal_.at(time_s);
   if (r <= core_radius_m_) {
     s.velocity = U.velocity_m_s * r_hat;
     s.material_derivative = U.rate_m_s2 * r_hat;

@@ -83,7 +83,10 @@ class PulseField {
 
   Eigen::Vector3d velocity(const Eigen::Vector3d& x_m, double time_s) const;
   // velocity, Dv/Dt (analytic, above), vorticity (zero), density, viscosity.
-  FluidSample sample(const Eigen::Vector3d& x_m, double time_s) const;
+  FluidSample sample(const Eigen::Vector3d& x_m, double time_s) const { return sample(x_m, signal_.at(time_s)); }
+  // The same with U(t) and dU/dt already looked up (signal().at(t)): the
+  // DEM looks the signal up once per cluster per step, not per particle.
+  FluidSample sample(const Eigen::Vector3d& x_m, const PulseSignal::Value& U) const;
 
  private:
   Eigen::Vector3d centre_m_;

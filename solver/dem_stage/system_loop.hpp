@@ -34,10 +34,14 @@ void run_system_loop(SystemLoop& loop) {
   DemSystem& system = loop.system;
   const FluidCoupling& fluid = loop.fluid;
   const std::vector<int>& local_cluster = loop.local_cluster;
+  // The pulses' U(t) and the acoustic flow, looked up once per step (the
+  // first particle of a step finds a new t) and shared by every particle.
+  FluidCoupling::SignalsAt now;
   auto body_force = [&](std::size_t k, const Eigen::Vector3d& x, const Eigen::Vector3d& v,
                         const Eigen::Vector3d& w, double t, Eigen::Vector3d& force, Eigen::Vector3d& torque) {
     const auto& p = system.particles();
-    fluid.add(local_cluster[p.cluster[k]], x, v, w, p.radius_m[k], p.mass_kg[k], t, force, torque);
+    fluid.signals_at(t, now);
+    fluid.add(now, local_cluster[p.cluster[k]], x, v, w, p.radius_m[k], p.mass_kg[k], force, torque);
   };
   // The added mass's implicit half, before any force is applied (nothing
   // when the scene does not list added_mass).
