@@ -25,6 +25,12 @@ if(SONODEM_NATIVE)
     add_compile_options(-march=native -ffp-contract=off)
   endif()
 endif()
+# No errno from the math library: nothing in the project reads errno after a
+# math call, and while sqrt may set it GCC must treat every sqrt as a call
+# that writes memory, which keeps the DEM's batched contact loop
+# (solver/dem/contact/bonded_jkr_batch.hpp) from being vectorised. Results
+# do not change: sqrt stays the correctly rounded instruction.
+add_compile_options(-fno-math-errno)
 option(SONODEM_BUILD_BENCH "Build the benchmarks" ON)
 # The layering proof: the solver library, its physics and regression tests
 # and its benchmarks build and run with none of gRPC, Protobuf, HDF5, SQLite

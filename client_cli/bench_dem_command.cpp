@@ -60,6 +60,7 @@ struct Record {
   double wall_s = 0;    // the DEM stage, fastest of the repeats
   double particle_steps_per_s = 0;
   double contact_steps_per_s = 0;
+  double batched_fraction = 0;  // of the contact evaluations, the batched JKR path's
 };
 
 Scene example(const std::string& name) {
@@ -151,6 +152,8 @@ Record measure(const Workload& w, int threads, int repeats) {
     r.contacts = contact_evaluations / (r.steps + 1);
     r.particle_steps_per_s = particle_steps / wall;
     r.contact_steps_per_s = contact_evaluations / wall;
+    r.batched_fraction =
+        contact_evaluations > 0 ? value(report.summary, "dem.batched_contact_evaluations") / contact_evaluations : 0.0;
   }
   return r;
 }
@@ -181,8 +184,9 @@ int cmd_bench_dem(const GlobalOptions& g, const DemBenchOptions& o) {
                "per step\n\n",
                o.repeats);
     for (const auto& w : workloads) fmt::print("  {:<8} {}\n", w.name, w.description);
-    fmt::print("\n{:<8} {:>7} {:>9} {:>9} {:>8} {:>9} {:>16} {:>16} {:>12}\n", "workload", "threads", "particles",
-               "contacts", "steps", "wall [s]", "particle-steps/s", "contact-steps/s", "ns/contact");
+    fmt::print("\n{:<8} {:>7} {:>9} {:>9} {:>8} {:>9} {:>16} {:>16} {:>11} {:>8}\n", "workload", "threads",
+               "particles", "contacts", "steps", "wall [s]", "particle-steps/s", "contact-steps/s", "ns/contact",
+               "batched");
   }
   std::vector<Record> records;
   for (const auto& w : workloads) {
@@ -200,10 +204,10 @@ int cmd_bench_dem(const GlobalOptions& g, const DemBenchOptions& o) {
       if (g.json) continue;
       if (threads == 1) one_thread = r.wall_s;
       const std::string speedup = threads > 1 && one_thread > 0 ? fmt::format("  ({:.2f}x 1 thread)", one_thread / r.wall_s) : "";
-      fmt::print("{:<8} {:>7} {:>9.0f} {:>9.0f} {:>8.0f} {:>9.3f} {:>16.4g} {:>16.4g} {:>12.1f}{}\n", r.workload,
-                 r.threads, r.particles, r.contacts, r.steps, r.wall_s, r.particle_steps_per_s,
+      fmt::print("{:<8} {:>7} {:>9.0f} {:>9.0f} {:>8.0f} {:>9.3f} {:>16.4g} {:>16.4g} {:>11.1f} {:>7.1f}%{}\n",
+                 r.workload, r.threads, r.particles, r.contacts, r.steps, r.wall_s, r.particle_steps_per_s,
                  r.contact_steps_per_s, r.contact_steps_per_s > 0 ? 1e9 * r.threads / r.contact_steps_per_s : 0.0,
-                 speedup);
+                 100 * r.batched_fraction, speedup);
     }
   }
   if (g.json) {
@@ -211,13 +215,15 @@ int cmd_bench_dem(const GlobalOptions& g, const DemBenchOptions& o) {
     for (std::size_t k = 0; k < records.size(); ++k) {
       const Record& r = records[k];
       fmt::print("{}\n {{\"workload\": \"{}\", \"threads\": {}, \"systems\": {}, \"particles\": {}, \"contacts\": {}, \"steps\": {}, "
-                 "\"wall_s\": {}, \"particle_steps_per_s\": {}, \"contact_steps_per_s\": {}}}",
+                 "\"wall_s\": {}, \"particle_steps_per_s\": {}, \"contact_steps_per_s\": {}, \"batched_fraction\": {}}}",
                  k ? "," : "", r.workload, r.threads, r.systems, r.particles, r.contacts, r.steps, r.wall_s,
-                 r.particle_steps_per_s, r.contact_steps_per_s);
+                 r.particle_steps_per_s, r.contact_steps_per_s, r.batched_fraction);
     }
     fmt::print("\n]\n");
   } else {
-    fmt::print("\nns/contact: thread-seconds per contact-step (all of the stage's work divided by its contacts).\n");
+    fmt::print("\nns/contact: thread-seconds per contact-step (all of the stage's work divided by its contacts).\n"
+               "batched: the share of contact evaluations the batched JKR path took (bonded, peeling, not sliding);\n"
+               "the rest went through the scalar laws. Both give the same results bit for bit.\n");
   }
   return kExitOk;
 }

@@ -14,7 +14,9 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
+#include "dem/contact/bonded_jkr_batch.hpp"
 #include "dem/contact/contact_laws.hpp"
 #include "dem/neighbour_list.hpp"
 #include "dem/particle_arrays.hpp"
@@ -28,6 +30,11 @@ struct DemSettings {
   double normal_damping_ratio = 0.0;
   double skin_m = 1e-6;
   double start_time_s = 0.0;  // the clock at the first step (the scene's particles.release_time_s)
+  // JKR + Thornton-Yin: evaluate the bonded, peeling contacts many at a
+  // time (dem/contact/bonded_jkr_batch.hpp), bit for bit the scalar laws'
+  // results. false sends every pair through the scalar laws: the
+  // reference the batched path is tested against.
+  bool batched_contacts = true;
 };
 
 struct StepDiagnostics {
@@ -36,6 +43,9 @@ struct StepDiagnostics {
   // every force evaluation: the work count behind contact-steps per second
   // (`sonodem bench dem`). One add per contact, nothing else.
   std::int64_t contact_evaluations = 0;
+  // Of those, the ones the batched JKR path evaluated (the rest went
+  // through the scalar laws).
+  std::int64_t batched_contact_evaluations = 0;
 };
 
 class DemSystem {
@@ -99,17 +109,18 @@ void DemSystem::compute_forces(BodyForce&& body_force) {
                p.torque_n_m[k]);
   }
   const double dt = settings_.time_step_s;
-  for (PairEntry& pair : neighbours_.pairs()) {
+  // One pair through the scalar laws (adds its forces to the particles).
+  auto scalar_pair = [&](PairEntry& pair) {
     const int i = pair.i, j = pair.j;
     const Eigen::Vector3d d = p.position_m[j] - p.position_m[i];
     const double distance = d.norm();
     const double ri = p.radius_m[i], rj = p.radius_m[j];
     const double overlap = ri + rj - distance;
-    if (!pair.history.bonded && overlap < 0) continue;  // apart: nothing acts
+    if (!pair.history.bonded && overlap < 0) return;  // apart: nothing acts
     const NormalResult normal = Normal::evaluate(pair.properties, overlap, pair.history);
     if (!normal.in_contact) {
       pair.history = ContactHistory{};
-      continue;
+      return;
     }
     const Eigen::Vector3d unit = d / distance;  // from i to j
     // Velocity of i's contact point relative to j's (lever arms to the
@@ -140,7 +151,17 @@ void DemSystem::compute_forces(BodyForce&& body_force) {
     p.torque_n_m[j] += (rj * unit).cross(tangential);
     const double ratio = overlap / std::min(ri, rj);
     if (ratio > diagnostics_.max_overlap_ratio) diagnostics_.max_overlap_ratio = ratio;
+  };
+  if constexpr (std::is_same_v<Normal, JkrNormal> && std::is_same_v<Tangential, ThorntonYinTangential>) {
+    // The batch has no viscous damping term: with damping, the scalar laws.
+    if (settings_.batched_contacts && !(settings_.normal_damping_ratio > 0)) {
+      bonded_jkr_batch::compute_contact_forces(p, neighbours_.pairs(), dt, diagnostics_.max_overlap_ratio,
+                                               diagnostics_.contact_evaluations,
+                                               diagnostics_.batched_contact_evaluations, scalar_pair);
+      return;
+    }
   }
+  for (PairEntry& pair : neighbours_.pairs()) scalar_pair(pair);
 }
 
 template <class Normal, class Tangential, class BodyForce>

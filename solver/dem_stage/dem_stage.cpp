@@ -315,12 +315,13 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report, Thr
   });
   if (error) std::rethrow_exception(error);
 
-  std::int64_t total_steps = 0, particle_steps = 0, contact_evaluations = 0;
+  std::int64_t total_steps = 0, particle_steps = 0, contact_evaluations = 0, batched_evaluations = 0;
   double overlap = 0;
   for (const SystemTally& t : tallies) {
     total_steps += t.steps;
     particle_steps += t.particle_steps;
     contact_evaluations += t.contact_evaluations;
+    batched_evaluations += t.batched_contact_evaluations;
     overlap = std::max(overlap, t.max_overlap_ratio);
   }
   report.summary["dem.systems"] = static_cast<double>(count);
@@ -330,6 +331,8 @@ void DemStage::run(ResultSink& sink, RunControl& control, RunReport& report, Thr
   // The work done, for speed per particle and per contact (sonodem bench dem).
   report.summary["dem.particle_steps"] = static_cast<double>(particle_steps);
   report.summary["dem.contact_evaluations"] = static_cast<double>(contact_evaluations);
+  // Of those, the ones the batched JKR path took (dem/contact/bonded_jkr_batch.hpp).
+  report.summary["dem.batched_contact_evaluations"] = static_cast<double>(batched_evaluations);
   report.summary["dem.max_overlap_ratio"] = overlap;
   // Over all clusters (the explicit particles count as one): the numbers a
   // sweep's summary table compares.
@@ -568,6 +571,7 @@ void DemStage::run_system(std::size_t index, ResultSink& sink, RunControl& contr
   tally.steps = system.step_count();
   tally.particle_steps = system.step_count() * static_cast<std::int64_t>(system.particles().size());
   tally.contact_evaluations = system.diagnostics().contact_evaluations;
+  tally.batched_contact_evaluations = system.diagnostics().batched_contact_evaluations;
 }
 
 }  // namespace sonodem::dem

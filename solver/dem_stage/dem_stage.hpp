@@ -113,6 +113,7 @@ class DemStage final : public Stage {
     std::int64_t steps = 0;
     std::int64_t particle_steps = 0;       // steps x particles
     std::int64_t contact_evaluations = 0;  // StepDiagnostics::contact_evaluations
+    std::int64_t batched_contact_evaluations = 0;
   };
   void run_system(std::size_t index, ResultSink& sink, RunControl& control, std::mutex& sink_mutex,
                   std::atomic<double>& sim_time, std::atomic<bool>& abort, SystemTally& tally,
