@@ -51,7 +51,11 @@ FluidCoupling::FluidCoupling(const Scene& scene, FluidForceSet forces, const std
   reads_fluid_ = drag_ || pressure_gradient_ || saffman_ || magnus_ || added_mass_;
   particle_density_kg_m3_ = scene.particles.density_kg_m3;
   fluid_density_kg_m3_ = scene.melt.density_kg_m3;
+  fluid_viscosity_pa_s_ = scene.melt.viscosity_pa_s;
   void_fraction_ = scene.numerics.dem.void_fraction;
+  buoyancy_factor_ = 1.0 - fluid_density_kg_m3_ / particle_density_kg_m3_;
+  pressure_gradient_factor_ = fluid_density_kg_m3_ / particle_density_kg_m3_;
+  added_mass_factor_ = kAddedMassCoefficient * fluid_density_kg_m3_ / particle_density_kg_m3_;
   if (reads_fluid_) {
     // Built only when some force reads the fluid.
     for (std::size_t k = 0; k < centres_m.size(); ++k) {
@@ -72,8 +76,7 @@ void FluidCoupling::apply_effective_mass(ParticleArrays& p) const {
   }
 }
 
-void FluidCoupling::signals_at(double time_s, SignalsAt& out) const {
-  if (out.time_s == time_s) return;
+void FluidCoupling::fill_signals(double time_s, SignalsAt& out) const {
   out.time_s = time_s;
   out.pulse.resize(fields_.size());
   for (std::size_t k = 0; k < fields_.size(); ++k) out.pulse[k] = fields_[k].signal().at(time_s);
@@ -84,42 +87,21 @@ void FluidCoupling::signals_at(double time_s, SignalsAt& out) const {
   }
 }
 
+void FluidCoupling::fill_radius_terms(double radius_m, RadiusTerms& out) const {
+  out.radius_m = radius_m;
+  out.drag = di_felice_radius_terms(fluid_density_kg_m3_, fluid_viscosity_pa_s_, radius_m, void_fraction_);
+  out.rubinow_keller = rubinow_keller_coefficient(fluid_density_kg_m3_, radius_m);
+  out.rotational_drag = rotational_drag_coefficient(fluid_viscosity_pa_s_, radius_m);
+}
+
 void FluidCoupling::add(int cluster, const Eigen::Vector3d& x, const Eigen::Vector3d& v, const Eigen::Vector3d& w,
                         double radius_m, double mass_kg, double time_s, Eigen::Vector3d& force,
                         Eigen::Vector3d& torque) const {
   SignalsAt now;
   signals_at(time_s, now);
-  add(now, cluster, x, v, w, radius_m, mass_kg, force, torque);
-}
-
-void FluidCoupling::add(const SignalsAt& now, int cluster, const Eigen::Vector3d& x, const Eigen::Vector3d& v,
-                        const Eigen::Vector3d& w, double radius_m, double mass_kg, Eigen::Vector3d& force,
-                        Eigen::Vector3d& torque) const {
-  if (buoyancy_) {
-    force += gravity_buoyancy_force(mass_kg, particle_density_kg_m3_, fluid_density_kg_m3_, gravity_m_s2_);
-  }
-  if (!reads_fluid_) return;
-  const auto c = static_cast<std::size_t>(cluster);
-  FluidSample fluid = fields_[c].sample(x, now.pulse[c]);
-  if (!acoustic_flow_.empty()) {
-    fluid.velocity += now.flow_velocity[c];
-    fluid.material_derivative += now.flow_rate[c];
-  }
-  if (drag_) force += di_felice_drag_force(fluid, v, radius_m, void_fraction_);
-  if (pressure_gradient_) force += pressure_gradient_force(fluid, mass_kg, particle_density_kg_m3_);
-  // The explicit half of the added mass; the -C_A rho_f V du/dt half is in
-  // the particle's inverse_mass (apply_effective_mass).
-  if (added_mass_) force += added_mass_force(fluid, mass_kg, particle_density_kg_m3_);
-  if (saffman_) force += saffman_lift_force(fluid, v, radius_m);
-  if (magnus_) {
-    // docs/physics.md writes the Magnus terms with (w/2 - Omega); taken
-    // literally (w the particle's spin) the torque would spin a particle up
-    // without bound. We use the classical forms: the rotational drag torque
-    // 8 pi mu R^3 (Omega/2 - w), which opposes relative rotation, and the
-    // Rubinow-Keller lift (see fluid_forces.hpp).
-    force += rubinow_keller_lift_force(fluid, v, w, radius_m);
-    torque += rotational_drag_torque(fluid, w, radius_m);
-  }
+  RadiusTerms terms;
+  radius_terms(radius_m, terms);
+  add(now, terms, cluster, x, v, w, mass_kg, force, torque);
 }
 
 }  // namespace sonodem::dem

@@ -62,12 +62,30 @@ class FluidCoupling {
     std::vector<Eigen::Vector3d> flow_velocity, flow_rate;
   };
   // Fills `out` for time t (a no-op when it already holds t).
-  void signals_at(double time_s, SignalsAt& out) const;
+  void signals_at(double time_s, SignalsAt& out) const {
+    if (out.time_s != time_s) fill_signals(time_s, out);
+  }
+
+  // The force coefficients that depend on a particle's radius only, kept
+  // by the DEM loop for the radius it last saw (one radius in a cluster).
+  struct RadiusTerms {
+    double radius_m = std::numeric_limits<double>::quiet_NaN();
+    DiFeliceRadiusTerms drag;
+    double rubinow_keller = 0.0;   // pi R^3 rho_f
+    double rotational_drag = 0.0;  // 8 pi mu R^3
+  };
+  // Fills `out` for this radius (a no-op when it already holds it).
+  void radius_terms(double radius_m, RadiusTerms& out) const {
+    if (out.radius_m != radius_m) fill_radius_terms(radius_m, out);
+  }
 
   // Adds the fluid forces and torques on one particle of cluster `cluster`,
-  // at the time `now` was evaluated for.
-  void add(const SignalsAt& now, int cluster, const Eigen::Vector3d& x, const Eigen::Vector3d& v,
-           const Eigen::Vector3d& w, double radius_m, double mass_kg, Eigen::Vector3d& force,
+  // at the time `now` was evaluated for, with its radius's `terms`. The
+  // kernels are fluid_forces.hpp's, in the same operations (so the same
+  // bits) with what is constant in a run computed once; inline, as it runs
+  // once per particle per step.
+  void add(const SignalsAt& now, const RadiusTerms& terms, int cluster, const Eigen::Vector3d& x,
+           const Eigen::Vector3d& v, const Eigen::Vector3d& w, double mass_kg, Eigen::Vector3d& force,
            Eigen::Vector3d& torque) const;
   // The same for one particle at time t (evaluates the signals itself).
   void add(int cluster, const Eigen::Vector3d& x, const Eigen::Vector3d& v, const Eigen::Vector3d& w,
@@ -77,11 +95,48 @@ class FluidCoupling {
  private:
   bool drag_ = false, buoyancy_ = false, pressure_gradient_ = false, saffman_ = false, magnus_ = false,
        added_mass_ = false;
+  void fill_signals(double time_s, SignalsAt& out) const;
+  void fill_radius_terms(double radius_m, RadiusTerms& out) const;
+
   bool reads_fluid_ = false;
-  double particle_density_kg_m3_ = 0, fluid_density_kg_m3_ = 0, void_fraction_ = 1;
+  double particle_density_kg_m3_ = 0, fluid_density_kg_m3_ = 0, fluid_viscosity_pa_s_ = 0, void_fraction_ = 1;
+  // Density ratios as the kernels form them: 1 - rho_f / rho_p (buoyancy),
+  // rho_f / rho_p (pressure gradient), C_A rho_f / rho_p (added mass).
+  double buoyancy_factor_ = 0, pressure_gradient_factor_ = 0, added_mass_factor_ = 0;
   Eigen::Vector3d gravity_m_s2_{0.0, -9.81, 0.0};  // y is up (the paper's y < 0 below the surface)
   std::vector<PulseField> fields_;
   std::vector<AcousticFlowTrace> acoustic_flow_;
 };
+
+inline void FluidCoupling::add(const SignalsAt& now, const RadiusTerms& terms, int cluster, const Eigen::Vector3d& x,
+                               const Eigen::Vector3d& v, const Eigen::Vector3d& w, double mass_kg,
+                               Eigen::Vector3d& force, Eigen::Vector3d& torque) const {
+  // gravity_buoyancy_force: (1 - rho_f / rho_p) m g.
+  if (buoyancy_) force += buoyancy_factor_ * mass_kg * gravity_m_s2_;
+  if (!reads_fluid_) return;
+  const auto c = static_cast<std::size_t>(cluster);
+  FluidSample fluid = fields_[c].sample(x, now.pulse[c]);
+  if (!acoustic_flow_.empty()) {
+    fluid.velocity += now.flow_velocity[c];
+    fluid.material_derivative += now.flow_rate[c];
+  }
+  if (drag_) force += di_felice_drag_force(fluid, v, terms.drag, terms.radius_m, void_fraction_);
+  // pressure_gradient_force: (rho_f / rho_p) m Dv/Dt.
+  if (pressure_gradient_) force += pressure_gradient_factor_ * mass_kg * fluid.material_derivative;
+  // The explicit half of the added mass (added_mass_force, C_A rho_f / rho_p
+  // m Dv/Dt); the -C_A rho_f V du/dt half is in the particle's inverse_mass
+  // (apply_effective_mass).
+  if (added_mass_) force += added_mass_factor_ * mass_kg * fluid.material_derivative;
+  if (saffman_) force += saffman_lift_force(fluid, v, terms.radius_m);
+  if (magnus_) {
+    // docs/physics.md writes the Magnus terms with (w/2 - Omega); taken
+    // literally (w the particle's spin) the torque would spin a particle up
+    // without bound. We use the classical forms: the rotational drag torque
+    // 8 pi mu R^3 (Omega/2 - w), which opposes relative rotation, and the
+    // Rubinow-Keller lift (see fluid_forces.hpp).
+    force += rubinow_keller_lift_from_coefficient(fluid, v, w, terms.rubinow_keller);
+    torque += rotational_drag_torque_from_coefficient(fluid, w, terms.rotational_drag);
+  }
+}
 
 }  // namespace sonodem::dem

@@ -27,6 +27,7 @@
 
 #include <Eigen/Core>
 
+#include <cmath>
 #include <vector>
 
 #include "dem/fluid/fluid_forces.hpp"
@@ -95,5 +96,27 @@ class PulseField {
   double density_kg_m3_;
   double viscosity_pa_s_;
 };
+
+// Inline: the DEM samples the field once per particle per step.
+inline FluidSample PulseField::sample(const Eigen::Vector3d& x_m, const PulseSignal::Value& U) const {
+  FluidSample s;
+  s.density = density_kg_m3_;
+  s.viscosity = viscosity_pa_s_;
+  const Eigen::Vector3d offset = x_m - centre_m_;
+  const double r = offset.norm();
+  if (!(r > 0.0)) return s;  // centre: v = 0, Dv/Dt = 0
+  const Eigen::Vector3d r_hat = offset / r;
+  if (r <= core_radius_m_) {
+    s.velocity = U.velocity_m_s * r_hat;
+    s.material_derivative = U.rate_m_s2 * r_hat;
+    return s;
+  }
+  const double q = (core_radius_m_ / r) * (core_radius_m_ / r);  // (a / r)^2
+  const double v_r = U.velocity_m_s * q;
+  // dv_r/dt = U' q; (v.grad)v = v_r dv_r/dr r_hat, dv_r/dr = -2 v_r / r.
+  s.velocity = v_r * r_hat;
+  s.material_derivative = (U.rate_m_s2 * q - 2.0 * v_r * v_r / r) * r_hat;
+  return s;
+}
 
 }  // namespace sonodem::dem

@@ -36,12 +36,15 @@ void run_system_loop(SystemLoop& loop) {
   const std::vector<int>& local_cluster = loop.local_cluster;
   // The pulses' U(t) and the acoustic flow, looked up once per step (the
   // first particle of a step finds a new t) and shared by every particle.
+  // Likewise the coefficients of a radius, once per radius.
   FluidCoupling::SignalsAt now;
+  FluidCoupling::RadiusTerms terms;
   auto body_force = [&](std::size_t k, const Eigen::Vector3d& x, const Eigen::Vector3d& v,
                         const Eigen::Vector3d& w, double t, Eigen::Vector3d& force, Eigen::Vector3d& torque) {
     const auto& p = system.particles();
     fluid.signals_at(t, now);
-    fluid.add(now, local_cluster[p.cluster[k]], x, v, w, p.radius_m[k], p.mass_kg[k], force, torque);
+    fluid.radius_terms(p.radius_m[k], terms);
+    fluid.add(now, terms, local_cluster[p.cluster[k]], x, v, w, p.mass_kg[k], force, torque);
   };
   // The added mass's implicit half, before any force is applied (nothing
   // when the scene does not list added_mass).

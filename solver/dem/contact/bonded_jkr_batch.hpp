@@ -231,7 +231,10 @@ template <class ScalarPair>
 void compute_contact_forces(ParticleArrays& p, std::vector<PairEntry>& pairs, double dt,
                             double& max_overlap_ratio, std::int64_t& contact_evaluations,
                             std::int64_t& batched_evaluations, ScalarPair&& scalar_pair) {
-  Block b{};  // lanes past the last pair read zeros or the previous block's pairs
+  // One block per thread, kept: zeroing 23 kB for every force evaluation
+  // cost 3% of a run. Lanes past the last pair read zeros or an earlier
+  // block's pairs, and are never read back.
+  thread_local Block b{};
   const std::size_t count = pairs.size();
   for (std::size_t start = 0; start < count; start += kBlock) {
     const int n = static_cast<int>(std::min<std::size_t>(kBlock, count - start));

@@ -96,18 +96,38 @@ inline double di_felice_drag_coefficient(double reynolds_number) {
   return c * c;
 }
 
+// The parts of the drag that depend on the particle's radius only (and the
+// fluid and void fraction, fixed in a run): 4.8 / sqrt(k) and pi R^2. The
+// DEM computes them once per radius, not per particle-step.
+struct DiFeliceRadiusTerms {
+  double root_offset = 0.0;  // 4.8 / sqrt(k), k = rho eps 2R / mu
+  double area = 0.0;         // pi R^2
+};
+
+inline DiFeliceRadiusTerms di_felice_radius_terms(double fluid_density, double fluid_viscosity,
+                                                  double particle_radius_m, double void_fraction) {
+  const double k = fluid_density * void_fraction * 2.0 * particle_radius_m / fluid_viscosity;
+  return {4.8 / std::sqrt(k), std::numbers::pi * particle_radius_m * particle_radius_m};
+}
+
 // F = (1/2) rho |v-u| (v-u) C_d pi R^2 eps^-beta, written with
 // |v-u| C_d = (0.63 sqrt|v-u| + 4.8 / sqrt(k))^2, k = rho eps 2R / mu, so it
 // stays finite as |v-u| -> 0.
 inline Eigen::Vector3d di_felice_drag_force(const FluidSample& fluid, const Eigen::Vector3d& relative,
+                                            double speed, const DiFeliceRadiusTerms& terms, double void_fraction,
+                                            double beta) {
+  const double root = 0.63 * std::sqrt(speed) + terms.root_offset;
+  const double speed_times_cd = root * root;  // |v-u| C_d, finite at |v-u| = 0
+  const double porosity = void_fraction == 1.0 ? 1.0 : std::pow(void_fraction, -beta);
+  return (0.5 * fluid.density * speed_times_cd * terms.area * porosity) * relative;
+}
+
+inline Eigen::Vector3d di_felice_drag_force(const FluidSample& fluid, const Eigen::Vector3d& relative,
                                             double speed, double particle_radius_m, double void_fraction,
                                             double beta) {
-  const double k = fluid.density * void_fraction * 2.0 * particle_radius_m / fluid.viscosity;
-  const double root = 0.63 * std::sqrt(speed) + 4.8 / std::sqrt(k);
-  const double speed_times_cd = root * root;  // |v-u| C_d, finite at |v-u| = 0
-  const double area = std::numbers::pi * particle_radius_m * particle_radius_m;
-  const double porosity = void_fraction == 1.0 ? 1.0 : std::pow(void_fraction, -beta);
-  return (0.5 * fluid.density * speed_times_cd * area * porosity) * relative;
+  return di_felice_drag_force(
+      fluid, relative, speed,
+      di_felice_radius_terms(fluid.density, fluid.viscosity, particle_radius_m, void_fraction), void_fraction, beta);
 }
 
 inline DragResult di_felice_drag(const FluidSample& fluid, const Eigen::Vector3d& particle_velocity,
@@ -127,13 +147,21 @@ inline DragResult di_felice_drag(const FluidSample& fluid, const Eigen::Vector3d
 // suspension, the default) eps^-beta is 1, so beta's log10 and exp and the
 // pow are skipped; they were most of a particle step's cost.
 inline Eigen::Vector3d di_felice_drag_force(const FluidSample& fluid, const Eigen::Vector3d& particle_velocity,
-                                            double particle_radius_m, double void_fraction) {
+                                            const DiFeliceRadiusTerms& terms, double particle_radius_m,
+                                            double void_fraction) {
   const Eigen::Vector3d relative = fluid.velocity - particle_velocity;
   const double speed = relative.norm();
   const double beta = void_fraction == 1.0
                           ? 0.0
                           : di_felice_beta(fluid.density * void_fraction * 2.0 * particle_radius_m / fluid.viscosity * speed);
-  return di_felice_drag_force(fluid, relative, speed, particle_radius_m, void_fraction, beta);
+  return di_felice_drag_force(fluid, relative, speed, terms, void_fraction, beta);
+}
+
+inline Eigen::Vector3d di_felice_drag_force(const FluidSample& fluid, const Eigen::Vector3d& particle_velocity,
+                                            double particle_radius_m, double void_fraction) {
+  return di_felice_drag_force(fluid, particle_velocity,
+                              di_felice_radius_terms(fluid.density, fluid.viscosity, particle_radius_m, void_fraction),
+                              particle_radius_m, void_fraction);
 }
 
 // ---------------------------------------------------------------------------
@@ -248,19 +276,40 @@ inline Eigen::Vector3d magnus_torque(const FluidSample& fluid, const Eigen::Vect
 //     = (3/4)(rho_f/rho_p) m (Omega/2 - w) x (v - u)
 //     (a sphere moving along +x with spin +z in fluid at rest is lifted
 //     along +y).
+// The coefficients of the two, per radius (the DEM computes them once).
+inline double rotational_drag_coefficient(double fluid_viscosity, double particle_radius_m) {
+  const double r3 = particle_radius_m * particle_radius_m * particle_radius_m;
+  return 8.0 * std::numbers::pi * fluid_viscosity * r3;  // 8 pi mu R^3
+}
+inline double rubinow_keller_coefficient(double fluid_density, double particle_radius_m) {
+  const double r3 = particle_radius_m * particle_radius_m * particle_radius_m;
+  return std::numbers::pi * r3 * fluid_density;  // pi R^3 rho_f
+}
+
+inline Eigen::Vector3d rotational_drag_torque_from_coefficient(const FluidSample& fluid,
+                                                               const Eigen::Vector3d& particle_angular_velocity,
+                                                               double coefficient) {
+  return coefficient * (0.5 * fluid.vorticity - particle_angular_velocity);
+}
 inline Eigen::Vector3d rotational_drag_torque(const FluidSample& fluid,
                                               const Eigen::Vector3d& particle_angular_velocity,
                                               double particle_radius_m) {
-  const double r3 = particle_radius_m * particle_radius_m * particle_radius_m;
-  return (8.0 * std::numbers::pi * fluid.viscosity * r3) * (0.5 * fluid.vorticity - particle_angular_velocity);
+  return rotational_drag_torque_from_coefficient(fluid, particle_angular_velocity,
+                                                 rotational_drag_coefficient(fluid.viscosity, particle_radius_m));
 }
 
+inline Eigen::Vector3d rubinow_keller_lift_from_coefficient(const FluidSample& fluid,
+                                                            const Eigen::Vector3d& particle_velocity,
+                                                            const Eigen::Vector3d& particle_angular_velocity,
+                                                            double coefficient) {
+  const Eigen::Vector3d spin = particle_angular_velocity - 0.5 * fluid.vorticity;  // w - Omega/2
+  return coefficient * spin.cross(particle_velocity - fluid.velocity);
+}
 inline Eigen::Vector3d rubinow_keller_lift_force(const FluidSample& fluid, const Eigen::Vector3d& particle_velocity,
                                                  const Eigen::Vector3d& particle_angular_velocity,
                                                  double particle_radius_m) {
-  const double r3 = particle_radius_m * particle_radius_m * particle_radius_m;
-  const Eigen::Vector3d spin = particle_angular_velocity - 0.5 * fluid.vorticity;  // w - Omega/2
-  return (std::numbers::pi * r3 * fluid.density) * spin.cross(particle_velocity - fluid.velocity);
+  return rubinow_keller_lift_from_coefficient(fluid, particle_velocity, particle_angular_velocity,
+                                              rubinow_keller_coefficient(fluid.density, particle_radius_m));
 }
 
 }  // namespace sonodem::dem
