@@ -51,7 +51,6 @@ inline constexpr int kBlock = 64;
 inline constexpr int kNewtonSteps = 4;
 
 enum Outcome : std::uint8_t {
-  kApart = 0,   // not bonded and not touching: no force (the scalar loop's `continue`)
   kDone = 1,    // evaluated here
   kScalar = 2,  // needs the scalar laws
 };
@@ -64,16 +63,14 @@ struct Block {
   double ri[kBlock], rj[kBlock];
   double eff_r[kBlock], eff_e[kBlock], eff_g[kBlock], a0[kBlock], pc[kBlock], break_overlap[kBlock],
       friction[kBlock];
-  double prev_a[kBlock], prev_p[kBlock], tx[kBlock], ty[kBlock], tz[kBlock];
-  // Flags are doubles (0 or 1) so they load as vectors like the rest.
-  double bonded[kBlock];
-  double candidate[kBlock];  // bonded, peeling not done, adhesive
+  double prev_a[kBlock], tx[kBlock], ty[kBlock], tz[kBlock];
   // Outputs.
   double ux[kBlock], uy[kBlock], uz[kBlock];      // unit normal, i to j
   double fx[kBlock], fy[kBlock], fz[kBlock];      // force on i
   double new_a[kBlock], new_p[kBlock];
   double ntx[kBlock], nty[kBlock], ntz[kBlock];   // the new tangential force
   double overlap_ratio[kBlock];
+  // Doubles, so they are stored as vectors like the rest.
   double peeled[kBlock];   // 1: |T| reached T_c, peeling is over
   double outcome[kBlock];  // an Outcome
 };
@@ -103,12 +100,11 @@ inline void store(const Lanes& v, double* p) { v.copy_to(p, stdx::element_aligne
 inline void evaluate_block(Block& b, double dt) {
   const Lanes zero(0.0), one(1.0), two_thirds(kTwoThirds);
   for (int l = 0; l < kBlock; l += static_cast<int>(Lanes::size())) {
-    Mask ok = load(b.candidate + l) != zero;
+    Mask ok(true);  // every lane holds a bonded, peeling pair
     const Lanes dx = load(b.dx + l), dy = load(b.dy + l), dz = load(b.dz + l);
     const Lanes distance = stdx::sqrt((dx * dx + dy * dy) + dz * dz);
     const Lanes ri = load(b.ri + l), rj = load(b.rj + l);
     const Lanes overlap = ri + rj - distance;
-    const Mask apart = (load(b.bonded + l) == zero) && overlap < zero;
     ok = ok && !(overlap < load(b.break_overlap + l));  // pulled beyond delta_f: breaks (scalar)
 
     // JkrNormal::evaluate on a bonded contact: the warm-started Newton solve.
@@ -218,15 +214,20 @@ inline void evaluate_block(Block& b, double dt) {
     store(-p * uy + nty, b.fy + l);
     store(-p * uz + ntz, b.fz + l);
     store(overlap / stdx::min(ri, rj), b.overlap_ratio + l);
-    store(select(apart, Lanes(kApart), select(ok, Lanes(kDone), Lanes(kScalar))), b.outcome + l);
+    store(select(ok, Lanes(kDone), Lanes(kScalar)), b.outcome + l);
   }
 }
 
 #pragma GCC diagnostic pop
 
-// All pairs: blocks filled from the pair list, evaluated, then applied in
-// pair order. scalar_pair(PairEntry&) is the scalar loop's body (it adds
-// its pair's forces itself); the diagnostics are the scalar loop's.
+// All pairs, in order. A bonded, peeling pair takes a lane of the block;
+// any other pair that is not apart is queued for the scalar laws in its
+// place; apart pairs (not bonded, not touching: the scalar loop's own test)
+// are skipped as the scalar loop skips them. When the block is full the
+// lanes are evaluated and the queue is applied in pair order, so every
+// particle's forces are summed in the scalar loop's order.
+// scalar_pair(PairEntry&) is the scalar loop's body (it adds its pair's
+// forces itself); the diagnostics are the scalar loop's.
 template <class ScalarPair>
 void compute_contact_forces(ParticleArrays& p, std::vector<PairEntry>& pairs, double dt,
                             double& max_overlap_ratio, std::int64_t& contact_evaluations,
@@ -235,12 +236,62 @@ void compute_contact_forces(ParticleArrays& p, std::vector<PairEntry>& pairs, do
   // cost 3% of a run. Lanes past the last pair read zeros or an earlier
   // block's pairs, and are never read back.
   thread_local Block b{};
-  const std::size_t count = pairs.size();
-  for (std::size_t start = 0; start < count; start += kBlock) {
-    const int n = static_cast<int>(std::min<std::size_t>(kBlock, count - start));
-    for (int l = 0; l < n; ++l) {
-      const PairEntry& pair = pairs[start + static_cast<std::size_t>(l)];
-      const int i = pair.i, j = pair.j;
+  constexpr int kQueue = 4 * kBlock;
+  std::size_t queue[kQueue];
+  int lane_of[kQueue];  // -1: scalar
+  int queued = 0, lanes = 0;
+
+  auto apply_lane = [&](PairEntry& pair, int l) {
+    ContactHistory& h = pair.history;
+    h.contact_radius_m = b.new_a[l];
+    h.normal_force_n = b.new_p[l];
+    h.tangential_force_n = Eigen::Vector3d(b.ntx[l], b.nty[l], b.ntz[l]);
+    h.tangential_mode = 0;
+    h.tangential_frame_reversed = false;
+    h.turning_force_unload_n = 0.0;
+    h.turning_force_reload_n = 0.0;
+    if (b.peeled[l] != 0.0) h.peeling_done = true;
+    ++contact_evaluations;
+    ++batched_evaluations;
+    const int i = pair.i, j = pair.j;
+    const Eigen::Vector3d on_i(b.fx[l], b.fy[l], b.fz[l]);
+    const Eigen::Vector3d unit(b.ux[l], b.uy[l], b.uz[l]);
+    const Eigen::Vector3d& tangential = h.tangential_force_n;
+    p.force_n[i] += on_i;
+    p.force_n[j] -= on_i;
+    p.torque_n_m[i] += (p.radius_m[i] * unit).cross(tangential);
+    p.torque_n_m[j] += (p.radius_m[j] * unit).cross(tangential);
+    if (b.overlap_ratio[l] > max_overlap_ratio) max_overlap_ratio = b.overlap_ratio[l];
+  };
+  auto flush = [&] {
+    if (lanes > 0) evaluate_block(b, dt);
+    for (int q = 0; q < queued; ++q) {
+      PairEntry& pair = pairs[queue[q]];
+      const int l = lane_of[q];
+      if (l < 0 || static_cast<Outcome>(b.outcome[l]) == kScalar) {
+        scalar_pair(pair);
+      } else {
+        apply_lane(pair, l);
+      }
+    }
+    queued = 0;
+    lanes = 0;
+  };
+
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const PairEntry& pair = pairs[k];
+    const ContactHistory& h = pair.history;
+    const PairProperties& q = pair.properties;
+    const int i = pair.i, j = pair.j;
+    if (!(h.bonded && !h.peeling_done && q.jkr_pull_off_force_n > 0.0)) {
+      if (!h.bonded) {
+        const double overlap = p.radius_m[i] + p.radius_m[j] - (p.position_m[j] - p.position_m[i]).norm();
+        if (overlap < 0) continue;  // apart: nothing acts
+      }
+      queue[queued] = k;
+      lane_of[queued++] = -1;
+    } else {
+      const int l = lanes++;
       const Eigen::Vector3d d = p.position_m[j] - p.position_m[i];
       b.dx[l] = d.x();
       b.dy[l] = d.y();
@@ -256,7 +307,6 @@ void compute_contact_forces(ParticleArrays& p, std::vector<PairEntry>& pairs, do
       b.sz[l] = spin.z();
       b.ri[l] = ri;
       b.rj[l] = rj;
-      const PairProperties& q = pair.properties;
       b.eff_r[l] = q.effective_radius_m;
       b.eff_e[l] = q.effective_modulus_pa;
       b.eff_g[l] = q.effective_shear_modulus_pa;
@@ -264,46 +314,16 @@ void compute_contact_forces(ParticleArrays& p, std::vector<PairEntry>& pairs, do
       b.pc[l] = q.jkr_pull_off_force_n;
       b.break_overlap[l] = q.jkr_break_overlap_m;
       b.friction[l] = q.friction_coefficient;
-      const ContactHistory& h = pair.history;
       b.prev_a[l] = h.contact_radius_m;
-      b.prev_p[l] = h.normal_force_n;
       b.tx[l] = h.tangential_force_n.x();
       b.ty[l] = h.tangential_force_n.y();
       b.tz[l] = h.tangential_force_n.z();
-      b.bonded[l] = h.bonded;
-      b.candidate[l] = h.bonded && !h.peeling_done && q.jkr_pull_off_force_n > 0.0;
+      queue[queued] = k;
+      lane_of[queued++] = l;
     }
-    evaluate_block(b, dt);
-    for (int l = 0; l < n; ++l) {
-      PairEntry& pair = pairs[start + static_cast<std::size_t>(l)];
-      const auto outcome = static_cast<Outcome>(b.outcome[l]);
-      if (outcome == kApart) continue;
-      if (outcome == kScalar) {
-        scalar_pair(pair);
-        continue;
-      }
-      ContactHistory& h = pair.history;
-      h.contact_radius_m = b.new_a[l];
-      h.normal_force_n = b.new_p[l];
-      h.tangential_force_n = Eigen::Vector3d(b.ntx[l], b.nty[l], b.ntz[l]);
-      h.tangential_mode = 0;
-      h.tangential_frame_reversed = false;
-      h.turning_force_unload_n = 0.0;
-      h.turning_force_reload_n = 0.0;
-      if (b.peeled[l] != 0.0) h.peeling_done = true;
-      ++contact_evaluations;
-      ++batched_evaluations;
-      const int i = pair.i, j = pair.j;
-      const Eigen::Vector3d on_i(b.fx[l], b.fy[l], b.fz[l]);
-      const Eigen::Vector3d unit(b.ux[l], b.uy[l], b.uz[l]);
-      const Eigen::Vector3d& tangential = h.tangential_force_n;
-      p.force_n[i] += on_i;
-      p.force_n[j] -= on_i;
-      p.torque_n_m[i] += (p.radius_m[i] * unit).cross(tangential);
-      p.torque_n_m[j] += (p.radius_m[j] * unit).cross(tangential);
-      if (b.overlap_ratio[l] > max_overlap_ratio) max_overlap_ratio = b.overlap_ratio[l];
-    }
+    if (lanes == kBlock || queued == kQueue) flush();
   }
+  flush();
 }
 
 }  // namespace sonodem::dem::bonded_jkr_batch
