@@ -107,21 +107,24 @@ TEST(DemBatchedContacts, RingingClusterIsBitForBitTheScalarLawsAndMostlyBatched)
 }
 
 TEST(DemBatchedContacts, HarderRungClusterWhoseContactsFinishPeelingIsBitForBitTheScalarLaws) {
-  // Rung harder, most contacts finish peeling (Mindlin-Deresiewicz, the
-  // scalar law) and some stay batched (measured 0.044 and 0.37).
-  expect_identical({0.05, 0.0, 0.0, 0.2}, 4000, 0.0, 0.9);
-  expect_identical({0.2, 0.0, 0.0, 2.0}, 4000, 0.0, 0.9);
+  // Rung harder, most contacts finish peeling (Mindlin-Deresiewicz with its
+  // loading, unloading and reloading branches, the peeled block): still
+  // nearly all batched (measured 0.988 and 0.986), a few sliding or
+  // forming in the scalar laws.
+  expect_identical({0.05, 0.0, 0.0, 0.2}, 4000, 0.9, 0.9999);
+  expect_identical({0.2, 0.0, 0.0, 2.0}, 4000, 0.9, 0.9999);
 }
 
 TEST(DemBatchedContacts, SpinningClusterThatSlidesAndPeelsIsBitForBitTheScalarLaws) {
   // Fast spins drive tangential loads to the sliding limit and past T_c.
-  expect_identical({0.2, 4e5, 0.0, 0.2}, 3000, 0.0, 0.5);
+  // Measured: half the evaluations batched, half sliding in the scalar laws.
+  expect_identical({0.2, 4e5, 0.0, 0.2}, 3000, 0.1, 0.9);
 }
 
 TEST(DemBatchedContacts, ClusterPulledApartIsBitForBitTheScalarLaws) {
   // A strong radial pull breaks bonds: contacts end, pieces fly, the
   // neighbour list is rebuilt, and broken pairs may touch again.
-  const std::size_t bonds = expect_identical({0.1, 1e4, 2e7, 0.2}, 6000, 0.0, 0.5);
+  const std::size_t bonds = expect_identical({0.1, 1e4, 2e7, 0.2}, 6000, 0.1, 0.99);
   EXPECT_LT(bonds, 216u / 2);  // it did come apart (216 bonds at the start)
 }
 

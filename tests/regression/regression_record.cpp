@@ -40,6 +40,10 @@ RegressionRecord record_run(const test_support::MemorySink& sink, const RunRepor
   r.sim_time_reached_s = report.sim_time_reached_s;
   for (const auto& [key, value] : report.summary) {
     if (key.find("wall_time") != std::string::npos) continue;  // a property of the machine
+    // How the DEM split its contacts between the batched and the scalar
+    // path is a property of the kernel, not of the result (both give the
+    // same bits: DemBatchedContacts.*).
+    if (key == "dem.batched_contact_evaluations") continue;
     r.summary[key] = value;
   }
   for (const auto& s : sink.all_series()) {
