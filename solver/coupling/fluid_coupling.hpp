@@ -87,6 +87,11 @@ class FluidCoupling {
   void add(const SignalsAt& now, const RadiusTerms& terms, int cluster, const Eigen::Vector3d& x,
            const Eigen::Vector3d& v, const Eigen::Vector3d& w, double mass_kg, Eigen::Vector3d& force,
            Eigen::Vector3d& torque) const;
+  // add() for every particle of a system (force and torque set, not added
+  // to: they start from zero as in the DEM's force loop), several particles
+  // at a time, with add()'s results to the last bit
+  // (fluid_coupling_batch_inl.hpp).
+  void add_all(const SignalsAt& now, const std::vector<int>& local_cluster, ParticleArrays& particles) const;
   // The same for one particle at time t (evaluates the signals itself).
   void add(int cluster, const Eigen::Vector3d& x, const Eigen::Vector3d& v, const Eigen::Vector3d& w,
            double radius_m, double mass_kg, double time_s, Eigen::Vector3d& force,
@@ -140,3 +145,5 @@ inline void FluidCoupling::add(const SignalsAt& now, const RadiusTerms& terms, i
 }
 
 }  // namespace sonodem::dem
+
+#include "coupling/fluid_coupling_batch_inl.hpp"

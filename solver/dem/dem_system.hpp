@@ -65,7 +65,9 @@ class DemSystem {
 
   // One velocity-Verlet step. body_force(k, position, velocity,
   // angular_velocity, time, force_out, torque_out) adds the per-particle
-  // forces (fluid, gravity) of particle k.
+  // forces (fluid, gravity) of particle k to its zeroed force and torque;
+  // or, where body_force has add_all(particles, time), that sets every
+  // particle's force and torque at once.
   template <class Normal, class Tangential, class BodyForce>
   void step(BodyForce&& body_force);
 
@@ -102,11 +104,18 @@ void DemSystem::compute_forces(BodyForce&& body_force) {
   if (neighbours_.needs_rebuild(p)) {
     neighbours_.rebuild(p, [this](int i, int j) { return pair_properties(i, j); });
   }
-  for (std::size_t k = 0; k < n; ++k) {
-    p.force_n[k].setZero();
-    p.torque_n_m[k].setZero();
-    body_force(k, p.position_m[k], p.velocity_m_s[k], p.angular_velocity_rad_s[k], time_s_, p.force_n[k],
-               p.torque_n_m[k]);
+  if constexpr (requires { body_force.add_all(p, time_s_); }) {
+    // All particles at once (the fluid coupling's batch): it sets each
+    // particle's force and torque as the per-particle form below adds them
+    // to zero.
+    body_force.add_all(p, time_s_);
+  } else {
+    for (std::size_t k = 0; k < n; ++k) {
+      p.force_n[k].setZero();
+      p.torque_n_m[k].setZero();
+      body_force(k, p.position_m[k], p.velocity_m_s[k], p.angular_velocity_rad_s[k], time_s_, p.force_n[k],
+                 p.torque_n_m[k]);
+    }
   }
   const double dt = settings_.time_step_s;
   // One pair through the scalar laws (adds its forces to the particles).

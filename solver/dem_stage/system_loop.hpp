@@ -29,23 +29,26 @@ struct SystemLoop {
   std::int64_t poll_every_steps = 256;
 };
 
+// The per-particle body forces of a system's loop: DemSystem calls
+// add_all once per force evaluation (it has no per-particle operator()).
+struct FluidBodyForce {
+  const FluidCoupling& fluid;
+  const std::vector<int>& local_cluster;
+  FluidCoupling::SignalsAt now;
+  void add_all(ParticleArrays& particles, double time_s) {
+    fluid.signals_at(time_s, now);
+    fluid.add_all(now, local_cluster, particles);
+  }
+};
+
 template <class Normal, class Tangential>
 void run_system_loop(SystemLoop& loop) {
   DemSystem& system = loop.system;
   const FluidCoupling& fluid = loop.fluid;
   const std::vector<int>& local_cluster = loop.local_cluster;
-  // The pulses' U(t) and the acoustic flow, looked up once per step (the
-  // first particle of a step finds a new t) and shared by every particle.
-  // Likewise the coefficients of a radius, once per radius.
-  FluidCoupling::SignalsAt now;
-  FluidCoupling::RadiusTerms terms;
-  auto body_force = [&](std::size_t k, const Eigen::Vector3d& x, const Eigen::Vector3d& v,
-                        const Eigen::Vector3d& w, double t, Eigen::Vector3d& force, Eigen::Vector3d& torque) {
-    const auto& p = system.particles();
-    fluid.signals_at(t, now);
-    fluid.radius_terms(p.radius_m[k], terms);
-    fluid.add(now, terms, local_cluster[p.cluster[k]], x, v, w, p.mass_kg[k], force, torque);
-  };
+  // The fluid forces of all particles at once (FluidCoupling::add_all),
+  // with the pulses' U(t) and the acoustic flow looked up once per step.
+  FluidBodyForce body_force{fluid, local_cluster, {}};
   // The added mass's implicit half, before any force is applied (nothing
   // when the scene does not list added_mass).
   fluid.apply_effective_mass(system.particles());

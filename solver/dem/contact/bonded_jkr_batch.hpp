@@ -32,16 +32,9 @@
 #include <limits>
 #include <cmath>
 #include <cstdint>
-// GCC 12's _mm512_sqrt_pd starts from _mm512_undefined_pd(), which GCC 12
-// itself then reports as uninitialised (GCC bug 105593, fixed in 13).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#if !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-#include <experimental/simd>
 #include <vector>
 
+#include "core/simd_lanes.hpp"
 #include "dem/contact/contact_laws.hpp"
 #include "dem/neighbour_list.hpp"
 #include "dem/particle_arrays.hpp"
@@ -88,18 +81,13 @@ inline constexpr double kTwoThirds = jkr_detail::kTwoThirds;
 inline constexpr double kBreakS = jkr_detail::kBreakS;
 inline constexpr double kBreakD = jkr_detail::kBreakD;
 
-namespace stdx = std::experimental;
-using Lanes = stdx::native_simd<double>;
-using Mask = Lanes::mask_type;
+using simd::Lanes;
+using simd::load;
+using simd::Mask;
+using simd::select;
+using simd::store;
+namespace stdx = simd::stdx;
 static_assert(kBlock % Lanes::size() == 0, "a block is whole vectors");
-
-[[gnu::always_inline]] inline Lanes select(const Mask& m, const Lanes& if_true, const Lanes& if_false) {
-  Lanes r = if_false;
-  stdx::where(m, r) = if_true;
-  return r;
-}
-inline Lanes load(const double* p) { return Lanes(p, stdx::element_aligned); }
-inline void store(const Lanes& v, double* p) { v.copy_to(p, stdx::element_aligned); }
 
 // fast_cbrt (fast_cbrt.hpp) on lanes whose x is finite and positive (the
 // others get a finite stand-in and must not be used): its bit-level guess
@@ -359,8 +347,6 @@ inline void evaluate_peeled_block(Block& b, double dt) {
     store_common(b, l, c, ntx, nty, ntz, ok);
   }
 }
-
-#pragma GCC diagnostic pop
 
 // A pair's inputs into lane l of a block (the load history only for the
 // peeled block: the gather is bound by its stores).
