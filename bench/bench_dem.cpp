@@ -18,7 +18,7 @@ namespace {
 using namespace sonodem;
 using namespace sonodem::dem;
 
-DemSystem make_cluster(double jiggle_m_s) {
+DemSystem make_cluster(double jiggle_m_s, bool batched = true) {
   Material m;
   const double r = 5e-6;
   const double mass = m.density_kg_m3 * 4.0 / 3.0 * 3.14159265358979 * r * r * r;
@@ -33,11 +33,15 @@ DemSystem make_cluster(double jiggle_m_s) {
   const double g = m.youngs_modulus_pa / (2 * (1 + m.poisson_ratio));
   s.time_step_s = 0.1 * 3.14159265358979 * r * std::sqrt(m.density_kg_m3 / g) / (0.1631 * m.poisson_ratio + 0.8766);
   s.skin_m = 0.2 * r;
+  s.batched_contacts = batched;
   return DemSystem(p, m, s, -2 * pair.jkr_break_overlap_m);
 }
 
+// Arg 1: the batched contact path (bonded_jkr_batch.hpp); 0: every pair
+// through the scalar laws, the same results bit for bit: the before and
+// after of the batch in one run.
 void Dem_Cluster55_JkrThorntonYin(benchmark::State& state) {
-  DemSystem system = make_cluster(0.02);  // below capture speed: contacts load and unload, the cluster holds
+  DemSystem system = make_cluster(0.02, state.range(0) != 0);  // below capture speed: contacts load and unload, the cluster holds
   auto none = [](std::size_t, const Eigen::Vector3d&, const Eigen::Vector3d&, const Eigen::Vector3d&, double,
                  Eigen::Vector3d&, Eigen::Vector3d&) {};
   for (auto _ : state) system.step<JkrNormal, ThorntonYinTangential>(none);
@@ -80,6 +84,6 @@ void Dem_PulseScene(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(Dem_Cluster55_JkrThorntonYin);
+BENCHMARK(Dem_Cluster55_JkrThorntonYin)->ArgName("batched")->Arg(0)->Arg(1);
 BENCHMARK(Dem_Cluster55_HertzNoFriction);
 BENCHMARK(Dem_PulseScene)->Unit(benchmark::kMillisecond)->UseRealTime();  // runs on worker threads

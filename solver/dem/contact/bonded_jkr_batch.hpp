@@ -1,9 +1,10 @@
-// The common contact of an intact adhesive cluster, many pairs at a time:
-// a bonded JKR contact (JkrNormal) still in Savkoor-Briggs peeling under
-// ThorntonYinTangential, not sliding. In the paper's clusters this is
-// more than 99% of all contact evaluations (measured on the coupled
-// `paper` scene at gamma 2.0), and the scalar laws spend it in chains of
-// dependent divides and square roots, one pair after another.
+// The common contacts of an adhesive cluster, many pairs at a time: a
+// bonded JKR contact (JkrNormal) under ThorntonYinTangential, still in
+// Savkoor-Briggs peeling (one block) or peeled, Mindlin-Deresiewicz with
+// load history (the other), ending below the sliding limit. In the paper's
+// scene these are 92% (gamma 0.2) and 97.6% (gamma 2.0) of all contact
+// evaluations, and the scalar laws spend them in chains of dependent
+// divides and square roots, one pair after another.
 //
 // How it stays the same physics, bit for bit: each lane performs exactly
 // the floating-point operations of JkrNormal::evaluate,
@@ -17,7 +18,7 @@
 // the lane; a marked pair is then evaluated by the scalar laws from its
 // untouched history. Forces are summed onto the particles in pair order
 // afterwards, as the scalar loop does, so the sums are the same too.
-// DemSystemBatchTest.* checks the positions bit for bit against the scalar
+// DemBatchedContacts.* checks the whole state bit for bit against the scalar
 // path over thousands of steps, breakup included.
 //
 // Eigen's 3-vector dot products and squared norms sum as (x + y) + z (its
@@ -28,7 +29,6 @@
 #include <Eigen/Geometry>
 
 #include <algorithm>
-#include <bit>
 #include <limits>
 #include <cmath>
 #include <cstdint>
@@ -36,6 +36,7 @@
 
 #include "core/simd_lanes.hpp"
 #include "dem/contact/contact_laws.hpp"
+#include "dem/contact/fast_cbrt.hpp"
 #include "dem/neighbour_list.hpp"
 #include "dem/particle_arrays.hpp"
 
@@ -96,10 +97,7 @@ inline Lanes cbrt_lanes(const Lanes& x, double* scratch) {
   const Mask usable = x > Lanes(0.0) && x < Lanes(std::numeric_limits<double>::infinity());
   const Lanes safe = select(usable, x, Lanes(1.0));
   safe.copy_to(scratch, stdx::element_aligned);
-  for (std::size_t l = 0; l < Lanes::size(); ++l) {
-    const std::uint64_t bits = std::bit_cast<std::uint64_t>(scratch[l]);
-    scratch[l] = std::bit_cast<double>(bits / 3 + 0x2A9F7893782DA1CEull);
-  }
+  for (std::size_t l = 0; l < Lanes::size(); ++l) scratch[l] = fast_cbrt_guess(scratch[l]);
   Lanes y = load(scratch);
   for (int k = 0; k < 3; ++k) {
     const Lanes y3 = y * y * y;

@@ -10,10 +10,16 @@
 
 namespace sonodem::dem {
 
+// The bit-level first guess (x finite and positive); the batched contact
+// kernel (bonded_jkr_batch.hpp) starts its vector Halley steps from it too.
+inline double fast_cbrt_guess(double x) {
+  const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
+  return std::bit_cast<double>(bits / 3 + 0x2A9F7893782DA1CEull);
+}
+
 inline double fast_cbrt(double x) {
   if (!(x > 0.0) || !std::isfinite(x)) return std::cbrt(x);  // 0, negatives, NaN, inf: the library
-  const std::uint64_t bits = std::bit_cast<std::uint64_t>(x);
-  double y = std::bit_cast<double>(bits / 3 + 0x2A9F7893782DA1CEull);
+  double y = fast_cbrt_guess(x);
   for (int k = 0; k < 3; ++k) {
     const double y3 = y * y * y;
     y = y * (y3 + 2.0 * x) / (2.0 * y3 + x);
