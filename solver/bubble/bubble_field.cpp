@@ -13,7 +13,9 @@
 #include <string_view>
 #include <utility>
 
+#include "bubble/merson_lanes.hpp"
 #include "bubble/rk_merson.hpp"
+#include "core/simd_math.hpp"
 #include "core/solver_error.hpp"
 #include "core/thread_pool.hpp"
 
@@ -26,25 +28,29 @@ constexpr std::size_t kNoFailure = std::numeric_limits<std::size_t>::max();
 // acoustic step (one Merson sub-step for a typical drive), starting and
 // joining a thread tens of us. Results do not depend on it.
 constexpr std::size_t kMinCellsPerThread = 64;
+// Positions of bubble_cells_ a thread claims at once (see integrate_block).
+constexpr std::size_t kCellsPerChunk = 16;
 
-// The wall ODE y = (R, dR/dt) of one cell in the local time tau of one
-// acoustic step: p(tau) = p_start + rate tau, the linear interpolation
-// between the cell's pressures at the start and end of the step.
+// The wall ODE y = (R, dR/dt) of simd::kWidth cells, one per lane, in the
+// local time tau of one acoustic step: p(tau) = p_start + rate tau, the
+// linear interpolation between each cell's pressures at the start and end
+// of the step.
 template <BubbleModel Model>
-struct CellWallOde {
+struct CellWallOdeLanes {
+  using Lanes = simd::Lanes;
   const BubbleParameters* bubble;
-  double p_start;
-  double p_rate;  // (p_end - p_start) / dt
+  Lanes p_start = 0.0;
+  Lanes p_rate = 0.0;  // (p_end - p_start) / dt
   // The cell's own answer to its bubbles: rho c^2 4/3 pi n0 (R^3 - R_begin^3)
   // (BubbleFieldSettings::local_feedback_stiffness_pa).
-  double feedback_per_volume = 0.0;  // rho c^2 4/3 pi n0
-  double radius_cubed_at_begin = 0.0;
+  Lanes feedback_per_volume = 0.0;  // rho c^2 4/3 pi n0
+  Lanes radius_cubed_at_begin = 0.0;
 
-  OdeState<2> derivative(double tau, const OdeState<2>& y) const {
-    const double feedback = feedback_per_volume * (y[0] * y[0] * y[0] - radius_cubed_at_begin);
+  std::array<Lanes, 2> derivative(const Lanes& tau, const std::array<Lanes, 2>& y) const {
+    const Lanes feedback = feedback_per_volume * (y[0] * y[0] * y[0] - radius_cubed_at_begin);
     return {y[1], wall_acceleration<Model>(*bubble, y[0], y[1], p_start + p_rate * tau + feedback, 0.0)};
   }
-  bool admissible(const OdeState<2>& y) const { return y[0] > 0.0; }
+  simd::Mask admissible(const std::array<Lanes, 2>& y) const { return y[0] > 0.0; }
 };
 
 // phi = 4/3 pi n0 R^3.
@@ -233,132 +239,194 @@ void BubbleField::advance_model(double t_s, double dt_s, std::span<const double>
         p_end[cell], reason, context);
   };
 
-  // Integrates the cells at positions first, first + stride, ... of
-  // bubble_cells_ into next_ and dphi; stops at its first failure, or skips
-  // the cells above a lower-index failure of another block (which is the
-  // one reported). Interleaved rather than contiguous blocks: the costly
-  // cells (collapses under the tip) sit together in the grid, so contiguous
-  // blocks left one thread with nearly all the work.
-  auto integrate_block = [&](std::size_t first, std::size_t stride, BlockResult& result) {
-    MersonSettings ms;
-    ms.relative_tolerance = settings_.relative_tolerance;
-    ms.min_step_s = settings_.min_step_s;
-    ms.max_step_s = settings_.max_step_s;
-    ms.max_step_count = settings_.max_substeps_per_cell_step;
-    for (std::size_t k = first; k < cell_count; k += stride) {
-      if (k > lowest_failure.load(std::memory_order_relaxed)) return;
-      const std::size_t cell = bubble_cells_[k];
-      OdeState<2> y = {state_.radius[cell], state_.wall_velocity[cell]};
-      double speed_max = state_.max_wall_mach[cell] * c_sound;
-      double first_invalid = state_.first_invalid_time_s[cell];
-      try {
+  // Integrates cells of bubble_cells_ into next_ and dphi, simd::kWidth at a time
+  // (merson_lanes.hpp): a lane whose cell has finished its acoustic step is
+  // loaded with the block's next cell, so the lanes stay busy while a
+  // collapsing cell takes thousands of sub-steps. The cells are claimed in
+  // chunks of kCellsPerChunk positions from a shared counter, so each
+  // thread takes work while there is some: the costly cells (collapses under
+  // the tip) sit together in the grid, and fixed blocks (contiguous, or
+  // interleaved cell by cell, which also made the threads write the same
+  // cache lines) left one thread waiting. A thread's positions increase. A
+  // failure is recorded with its position; no cell above the lowest failure
+  // of any thread is started (that one is reported).
+  std::atomic<std::size_t> next_chunk{0};
+  const std::size_t chunk_count = (cell_count + kCellsPerChunk - 1) / kCellsPerChunk;
+  auto integrate_block = [&](BlockResult& result) {
+    using simd::Lanes;
+    using simd::Mask;
+    using Ops = LaneOps<Lanes>;
+    constexpr int kWidth = simd::kWidth;
+    constexpr std::size_t kIdle = kNoFailure;
+    const MersonLaneControl control{settings_.relative_tolerance, settings_.min_step_s,
+                                    settings_.max_step_s,
+                                    static_cast<double>(settings_.max_substeps_per_cell_step), dt_s};
+    MersonLanes<2> lanes;
+    CellWallOdeLanes<Model> ode{&bubble};
+    Lanes speed_max = 0.0;
+    Lanes first_invalid = kNaN;
+    std::array<std::size_t, kWidth> ordinal;
+    Mask active(false);
+    std::size_t next = 0;
+    std::size_t chunk_end = 0;
+    // The thread's next position in bubble_cells_, or kIdle when none is left.
+    auto next_position = [&]() -> std::size_t {
+      if (next == chunk_end) {
+        const std::size_t chunk = next_chunk.fetch_add(1, std::memory_order_relaxed);
+        if (chunk >= chunk_count) return kIdle;
+        next = chunk * kCellsPerChunk;
+        chunk_end = std::min(next + kCellsPerChunk, cell_count);
+      }
+      return next++;
+    };
+
+    auto fail = [&](std::size_t k, std::exception_ptr error, double speed, double first_inv) {
+      if (k < result.failed_ordinal) {
+        result.failed_ordinal = k;
+        result.failed_speed_max = speed;
+        result.failed_first_invalid_s = first_inv;
+        result.error = std::move(error);
+      }
+      lower_to(lowest_failure, k);
+    };
+    // A lane without a cell computes a bubble at rest, harmlessly.
+    auto park = [&](int j) {
+      ordinal[j] = kIdle;
+      active[j] = false;
+      lanes.y[0][j] = r0;
+      lanes.y[1][j] = 0.0;
+      lanes.tau[j] = 0.0;
+      lanes.step[j] = settings_.max_step_s;
+      ode.p_start[j] = 0.0;
+      ode.p_rate[j] = 0.0;
+      ode.feedback_per_volume[j] = 0.0;
+      ode.radius_cubed_at_begin[j] = r0 * r0 * r0;
+    };
+    // Puts the block's next cell into lane j, or parks it.
+    auto load = [&](int j) {
+      for (;;) {
+        const std::size_t k = next_position();
+        if (k == kIdle || k > lowest_failure.load(std::memory_order_relaxed)) {
+          park(j);
+          return;
+        }
+        const std::size_t cell = bubble_cells_[k];
+        const double radius = state_.radius[cell];
+        const double velocity = state_.wall_velocity[cell];
         const double pa = p_start[cell];
         const double pb = p_end[cell];
         const double rate = (pb - pa) / dt_s;
         if (!std::isfinite(pa) || !std::isfinite(pb) || !std::isfinite(rate)) {
-          throw SolverError(fmt::format("the acoustic pressure is not finite at t = {:.9e} s "
-                                        "(R = {:.6e} m, dR/dt = {:.6e} m/s)",
-                                        t_s, y[0], y[1]),
-                            t_s);
+          const double first_inv = state_.first_invalid_time_s[cell];
+          const double speed = state_.max_wall_mach[cell] * c_sound;
+          const std::string reason = fmt::format(
+              "the acoustic pressure is not finite at t = {:.9e} s (R = {:.6e} m, dR/dt = {:.6e} m/s)",
+              t_s, radius, velocity);
+          fail(k, std::make_exception_ptr(SolverError(
+                      failure_message(cell, reason, speed, !std::isnan(first_inv)), t_s)),
+               speed, first_inv);
+          continue;  // the next position is above this failure: parks
         }
-        ms.initial_step_s = state_.step_s[cell];
-        MersonIntegrator<2> integrator(ms, scale, labels);
-        const CellWallOde<Model> ode{&bubble, pa, rate,
-                                     settings_.local_feedback_stiffness_pa * 4.0 / 3.0 * std::numbers::pi *
-                                         number_density_[cell],
-                                     y[0] * y[0] * y[0]};
-        auto on_accepted = [&](double tau, const OdeState<2>& s) {
-          const double speed = std::abs(s[1]);
-          speed_max = std::max(speed_max, speed);
-          if (speed > limit_speed && std::isnan(first_invalid)) first_invalid = t_s + tau;
-          return true;
-        };
-        try {
-          integrator.advance(ode, y, dt_s, t_s, on_accepted);
-        } catch (const SolverError& e) {
-          const MersonStatistics& stats = integrator.statistics();
-          const bool step_limit =
-              std::string_view(e.what()).find("max_step_count") != std::string_view::npos &&
-              stats.accepted + stats.rejected >= ms.max_step_count;
-          if (!step_limit) throw;
-          throw SolverError(
-              fmt::format("more than max_substeps_per_cell_step = {} sub-steps ({} accepted, {} "
-                          "rejected) at t = {:.9e} s (R = {:.6e} m, dR/dt = {:.6e} m/s); raise "
-                          "max_substeps_per_cell_step or shorten the acoustic step",
-                          ms.max_step_count, stats.accepted, stats.rejected, e.sim_time_s(), y[0],
-                          y[1]),
-              e.sim_time_s());
-        }
-        result.accepted += integrator.statistics().accepted;
-        next_.radius[cell] = y[0];
-        next_.wall_velocity[cell] = y[1];
-        // The integrator's own end minus start state (see the header).
-        next_.step_mean_wall_acceleration[cell] = (y[1] - state_.wall_velocity[cell]) / dt_s;
-        next_.step_s[cell] = integrator.next_step_s();
-        next_.void_fraction[cell] = void_fraction_of(number_density_[cell], y[0]);
-        next_.max_wall_mach[cell] = speed_max / c_sound;
-        next_.first_invalid_time_s[cell] = first_invalid;
-        dphi[cell] = void_fraction_change(number_density_[cell], state_.radius[cell], y[0]);
-        if (std::isnan(state_.first_invalid_time_s[cell]) && !std::isnan(first_invalid)) {
-          ++result.newly_invalid;
-          result.earliest_new_invalid_s = std::min(result.earliest_new_invalid_s, first_invalid);
-        }
-      } catch (const SolverError& e) {
-        result.failed_ordinal = k;
-        result.failed_speed_max = speed_max;
-        result.failed_first_invalid_s = first_invalid;
-        result.error = std::make_exception_ptr(
-            SolverError(failure_message(cell, e.what(), speed_max, !std::isnan(first_invalid)),
-                        e.sim_time_s()));
-        lower_to(lowest_failure, k);
+        ordinal[j] = k;
+        active[j] = true;
+        lanes.y[0][j] = radius;
+        lanes.y[1][j] = velocity;
+        lanes.tau[j] = 0.0;
+        lanes.step[j] = std::clamp(state_.step_s[cell], settings_.min_step_s, settings_.max_step_s);
+        lanes.accepted[j] = 0.0;
+        lanes.rejected[j] = 0.0;
+        lanes.last_rejected[j] = false;
+        ode.p_start[j] = pa;
+        ode.p_rate[j] = rate;
+        ode.feedback_per_volume[j] = settings_.local_feedback_stiffness_pa * 4.0 / 3.0 *
+                                     std::numbers::pi * number_density_[cell];
+        ode.radius_cubed_at_begin[j] = radius * radius * radius;
+        speed_max[j] = state_.max_wall_mach[cell] * c_sound;
+        first_invalid[j] = state_.first_invalid_time_s[cell];
         return;
+      }
+    };
+    // A lane's cell finished its acoustic step, or failed: record it.
+    auto settle = [&](int j, const MersonLaneIteration& it) {
+      const std::size_t k = ordinal[j];
+      const std::size_t cell = bubble_cells_[k];
+      const double radius = lanes.y[0][j];
+      const double velocity = lanes.y[1][j];
+      const double speed = speed_max[j];
+      const double first_inv = first_invalid[j];
+      try {
+        if (it.finished[j]) {
+          result.accepted += static_cast<std::int64_t>(lanes.accepted[j]);
+          next_.radius[cell] = radius;
+          next_.wall_velocity[cell] = velocity;
+          // The integrator's own end minus start state (see the header).
+          next_.step_mean_wall_acceleration[cell] = (velocity - state_.wall_velocity[cell]) / dt_s;
+          next_.step_s[cell] = lanes.step[j];
+          next_.void_fraction[cell] = void_fraction_of(number_density_[cell], radius);
+          next_.max_wall_mach[cell] = speed / c_sound;
+          next_.first_invalid_time_s[cell] = first_inv;
+          dphi[cell] = void_fraction_change(number_density_[cell], state_.radius[cell], radius);
+          if (std::isnan(state_.first_invalid_time_s[cell]) && !std::isnan(first_inv)) {
+            ++result.newly_invalid;
+            result.earliest_new_invalid_s = std::min(result.earliest_new_invalid_s, first_inv);
+          }
+          return;
+        }
+        const double time = t_s + double(lanes.tau[j]);
+        std::string reason;
+        if (it.count_exceeded[j]) {
+          reason = fmt::format(
+              "more than max_substeps_per_cell_step = {} sub-steps ({} accepted, {} "
+              "rejected) at t = {:.9e} s (R = {:.6e} m, dR/dt = {:.6e} m/s); raise "
+              "max_substeps_per_cell_step or shorten the acoustic step",
+              settings_.max_substeps_per_cell_step, static_cast<std::int64_t>(lanes.accepted[j]),
+              static_cast<std::int64_t>(lanes.rejected[j]), time, radius, velocity);
+        } else {
+          reason = step_floor_message(settings_.min_step_s, time,
+                                      describe_state(OdeState<2>{radius, velocity}, labels),
+                                      it.trial_step[j], static_cast<bool>(it.usable[j]), it.error[j]);
+        }
+        fail(k, std::make_exception_ptr(
+                    SolverError(failure_message(cell, reason, speed, !std::isnan(first_inv)), time)),
+             speed, first_inv);
       } catch (...) {
-        result.failed_ordinal = k;
-        result.failed_speed_max = speed_max;
-        result.failed_first_invalid_s = first_invalid;
-        result.error = std::current_exception();
-        lower_to(lowest_failure, k);
-        return;
+        fail(k, std::current_exception(), speed, first_inv);
+      }
+    };
+
+    for (int j = 0; j < kWidth; ++j) load(j);
+    while (simd::stdx::any_of(active)) {
+      const MersonLaneIteration it = merson_lanes_iterate(ode, lanes, active, control, scale);
+      // What MersonIntegrator's on_accepted did for one cell: the validity
+      // record over every accepted sub-step.
+      const Lanes speed = Ops::abs(lanes.y[1]);
+      speed_max = simd::select(it.accepted, Ops::max(speed_max, speed), speed_max);
+      const Mask newly_invalid = it.accepted && (speed > limit_speed) && simd::stdx::isnan(first_invalid);
+      first_invalid = simd::select(newly_invalid, t_s + lanes.tau, first_invalid);
+      const Mask settled = it.finished || it.count_exceeded || it.below_floor;
+      if (simd::stdx::none_of(settled)) continue;
+      for (int j = 0; j < kWidth; ++j) {
+        if (!settled[j]) continue;
+        settle(j, it);
+        load(j);
       }
     }
   };
 
-  // Copies the block's new cell states into the field (only when every
-  // block succeeded).
-  auto commit_block = [&](std::size_t first, std::size_t stride) {
-    for (std::size_t k = first; k < cell_count; k += stride) {
-      const std::size_t cell = bubble_cells_[k];
-      state_.radius[cell] = next_.radius[cell];
-      state_.wall_velocity[cell] = next_.wall_velocity[cell];
-      state_.step_mean_wall_acceleration[cell] = next_.step_mean_wall_acceleration[cell];
-      state_.step_s[cell] = next_.step_s[cell];
-      state_.void_fraction[cell] = next_.void_fraction[cell];
-      state_.max_wall_mach[cell] = next_.max_wall_mach[cell];
-      state_.first_invalid_time_s[cell] = next_.first_invalid_time_s[cell];
-    }
-  };
-
-  bool commit = false;
-  auto decide = [&]() noexcept {
-    commit = lowest_failure.load(std::memory_order_relaxed) == kNoFailure;
-  };
-  // Two phases: every block integrates, then (all cells having succeeded)
-  // every block commits; the decision between them sees all blocks.
-  auto run_phases = [&](ThreadPool& workers) {
-    workers.parallel_for(thread_count, [&](std::size_t i) { integrate_block(i, thread_count, results[i]); });
-    decide();
-    if (commit) workers.parallel_for(thread_count, [&](std::size_t i) { commit_block(i, thread_count); });
-  };
+  // Every thread integrates; then, when every cell succeeded, the new
+  // states become the field's (a swap: both buffers agree on the cells
+  // without bubbles, which are never written, and a success writes every
+  // bubble cell of next_).
   if (thread_count == 1) {
-    integrate_block(0, 1, results[0]);
-    decide();
-    if (commit) commit_block(0, 1);
+    integrate_block(results[0]);
   } else if (pool != nullptr) {
-    run_phases(*pool);
+    pool->parallel_for(thread_count, [&](std::size_t i) { integrate_block(results[i]); });
   } else {
     ThreadPool local(static_cast<int>(thread_count));
-    run_phases(local);
+    local.parallel_for(thread_count, [&](std::size_t i) { integrate_block(results[i]); });
   }
+  const bool commit = lowest_failure.load(std::memory_order_relaxed) == kNoFailure;
+  if (commit) std::swap(state_, next_);
 
   if (!commit) {
     // The lowest-index failure: the same cell for any thread count.

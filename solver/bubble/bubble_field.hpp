@@ -24,10 +24,16 @@
 // step size from one acoustic step to the next (warm start). The model is
 // chosen once per call (a template), never per cell or per sub-step.
 //
-// Threads: the bubble cells are split into contiguous blocks, one per
-// thread (at most one thread per 64 bubble cells: fewer cells are not worth
-// starting a thread); a cell's result depends only on its own state and
-// pressures, so results are bit-identical for any thread count.
+// Vectors and threads: the cells are integrated simd::kWidth at a time
+// (eight with AVX-512), one per lane, each lane with its own adaptive step
+// (bubble/merson_lanes.hpp); a finished lane takes the next cell. Threads
+// (at most one per 64 bubble cells: fewer are not worth a thread) claim
+// chunks of cells as they go. A cell's result depends only on its own
+// state and pressures, not on its lane, neighbours or thread, so results
+// are bit-identical for any thread count. The gas law's power is libmvec's
+// vector pow (core/simd_math.hpp), within 1 ulp of std::pow: the field's
+// results differ from a scalar integration of the same equations by
+// round-off, which a violent collapse amplifies as it does any rounding.
 //
 // Failure: when a cell's step would have to fall below min_step_s, a cell
 // needs more than max_substeps_per_cell_step sub-steps (accepted + rejected)

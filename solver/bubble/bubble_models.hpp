@@ -17,6 +17,7 @@
 #include <string_view>
 
 #include "bubble/bubble_parameters.hpp"
+#include "core/lane_ops.hpp"
 
 namespace sonodem {
 
@@ -35,16 +36,22 @@ inline constexpr double validity_mach_limit(BubbleModel model) {
   return model == BubbleModel::kRayleighPlesset ? 0.1 : 0.3;
 }
 
+// Every kernel below is a template over the number type T: double for one
+// bubble (the single-bubble stage), simd::Lanes for several cells at once
+// (the bubble field, with core/simd_math.hpp included), the same
+// operations in the same order either way (core/lane_ops.hpp).
+
 // Polytropic gas pressure inside the bubble, p_b = p_g0 (R0 / R)^(3 kappa).
-inline double gas_pressure(const BubbleParameters& b, double radius) {
+template <class T>
+inline T gas_pressure(const BubbleParameters& b, T radius) {
   return b.gas_pressure_at_rest *
-         std::pow(b.equilibrium_radius / radius, 3.0 * b.polytropic_exponent);
+         LaneOps<T>::pow(b.equilibrium_radius / radius, 3.0 * b.polytropic_exponent);
 }
 
 // Liquid pressure on the outside of the wall, docs/physics.md's
 // p_B = p_b + p_v - 2 sigma / R - 4 mu R' / R (the normal-stress balance).
-inline double wall_liquid_pressure(const BubbleParameters& b, double radius, double wall_velocity,
-                                   double gas) {
+template <class T>
+inline T wall_liquid_pressure(const BubbleParameters& b, T radius, T wall_velocity, T gas) {
   return gas + b.vapour_pressure - 2.0 * b.surface_tension / radius -
          4.0 * b.viscosity * wall_velocity / radius;
 }
@@ -52,11 +59,11 @@ inline double wall_liquid_pressure(const BubbleParameters& b, double radius, dou
 // Rayleigh-Plesset, exactly docs/physics.md:
 //   R R'' + (3/2) R'^2 = p_s / rho,
 //   p_s = p_b + p_v - 2 sigma / R - 4 mu R' / R - p_0 - p_inf - p.
-inline double rayleigh_plesset_acceleration(const BubbleParameters& b, double radius,
-                                            double wall_velocity, double acoustic_pressure,
-                                            double static_pressure) {
-  const double p_wall = wall_liquid_pressure(b, radius, wall_velocity, gas_pressure(b, radius));
-  const double p_far = b.ambient_pressure + static_pressure + acoustic_pressure;
+template <class T>
+inline T rayleigh_plesset_acceleration(const BubbleParameters& b, T radius, T wall_velocity,
+                                       T acoustic_pressure, double static_pressure) {
+  const T p_wall = wall_liquid_pressure(b, radius, wall_velocity, gas_pressure(b, radius));
+  const T p_far = b.ambient_pressure + static_pressure + acoustic_pressure;
   return ((p_wall - p_far) / b.density - 1.5 * wall_velocity * wall_velocity) / radius;
 }
 
@@ -68,30 +75,30 @@ inline double rayleigh_plesset_acceleration(const BubbleParameters& b, double ra
 // its R'' term is moved to the left, so the equation stays explicit:
 //   [(1 - R'/c) R + 4 mu / (rho c)] R'' = right side without that term.
 // As c -> infinity every 1/c term vanishes and this is Rayleigh-Plesset.
-inline double keller_miksis_acceleration(const BubbleParameters& b, double radius,
-                                         double wall_velocity, double acoustic_pressure,
-                                         double static_pressure) {
+template <class T>
+inline T keller_miksis_acceleration(const BubbleParameters& b, T radius, T wall_velocity,
+                                    T acoustic_pressure, double static_pressure) {
   const double c = b.sound_speed;
-  const double v = wall_velocity;
-  const double gas = gas_pressure(b, radius);
-  const double p_wall = wall_liquid_pressure(b, radius, v, gas);
-  const double p_far = b.ambient_pressure + static_pressure + acoustic_pressure;
-  const double v_over_r = v / radius;
+  const T v = wall_velocity;
+  const T gas = gas_pressure(b, radius);
+  const T p_wall = wall_liquid_pressure(b, radius, v, gas);
+  const T p_far = b.ambient_pressure + static_pressure + acoustic_pressure;
+  const T v_over_r = v / radius;
   // dp_B/dt without its -4 mu R''/R part.
-  const double explicit_wall_pressure_rate = -3.0 * b.polytropic_exponent * gas * v_over_r +
+  const T explicit_wall_pressure_rate = -3.0 * b.polytropic_exponent * gas * v_over_r +
                                              2.0 * b.surface_tension * v_over_r / radius +
                                              4.0 * b.viscosity * v_over_r * v_over_r;
-  const double rhs = (1.0 + v / c) * (p_wall - p_far) / b.density -
+  const T rhs = (1.0 + v / c) * (p_wall - p_far) / b.density -
                      1.5 * (1.0 - v / (3.0 * c)) * v * v +
                      radius / (b.density * c) * explicit_wall_pressure_rate;
-  const double lhs_coefficient = (1.0 - v / c) * radius + 4.0 * b.viscosity / (b.density * c);
+  const T lhs_coefficient = (1.0 - v / c) * radius + 4.0 * b.viscosity / (b.density * c);
   return rhs / lhs_coefficient;
 }
 
 // The model chosen at compile time: one branch-free kernel per run.
-template <BubbleModel Model>
-inline double wall_acceleration(const BubbleParameters& b, double radius, double wall_velocity,
-                                double acoustic_pressure, double static_pressure) {
+template <BubbleModel Model, class T>
+inline T wall_acceleration(const BubbleParameters& b, T radius, T wall_velocity, T acoustic_pressure,
+                           double static_pressure) {
   if constexpr (Model == BubbleModel::kRayleighPlesset) {
     return rayleigh_plesset_acceleration(b, radius, wall_velocity, acoustic_pressure,
                                          static_pressure);

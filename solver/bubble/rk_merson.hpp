@@ -35,6 +35,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/lane_ops.hpp"
 #include "core/solver_error.hpp"
 
 namespace sonodem {
@@ -51,39 +52,123 @@ concept MersonSystem = requires(const System& s, double tau, const OdeState<N>& 
   { s.admissible(y) } -> std::convertible_to<bool>;
 };
 
-template <std::size_t N>
+template <std::size_t N, class T = double>
 struct MersonTrial {
-  OdeState<N> state;           // y+ (4th order)
-  OdeState<N> error_estimate;  // E
+  std::array<T, N> state;           // y+ (4th order)
+  std::array<T, N> error_estimate;  // E
 };
 
 // One fixed Merson step of size h from (tau, y). derivative(tau, y) returns
-// dy/dtau. Exposed for tests of the method's order.
-template <std::size_t N, class Derivative>
-MersonTrial<N> merson_step(const Derivative& derivative, double tau, const OdeState<N>& y,
-                           double h) {
-  auto scaled = [h](const OdeState<N>& dy) {
-    OdeState<N> k;
+// dy/dtau. T is double, or simd::Lanes for several independent systems at
+// once (the bubble field): the same operations either way. Exposed for
+// tests of the method's order.
+template <std::size_t N, class Derivative, class T>
+MersonTrial<N, T> merson_step(const Derivative& derivative, T tau, const std::array<T, N>& y, T h) {
+  using State = std::array<T, N>;
+  auto scaled = [h](const State& dy) {
+    State k;
     for (std::size_t i = 0; i < N; ++i) k[i] = h * dy[i];
     return k;
   };
-  OdeState<N> stage;
-  const OdeState<N> k1 = scaled(derivative(tau, y));
+  State stage;
+  const State k1 = scaled(derivative(tau, y));
   for (std::size_t i = 0; i < N; ++i) stage[i] = y[i] + k1[i] / 3.0;
-  const OdeState<N> k2 = scaled(derivative(tau + h / 3.0, stage));
+  const State k2 = scaled(derivative(tau + h / 3.0, stage));
   for (std::size_t i = 0; i < N; ++i) stage[i] = y[i] + (k1[i] + k2[i]) / 6.0;
-  const OdeState<N> k3 = scaled(derivative(tau + h / 3.0, stage));
+  const State k3 = scaled(derivative(tau + h / 3.0, stage));
   for (std::size_t i = 0; i < N; ++i) stage[i] = y[i] + 0.125 * k1[i] + 0.375 * k3[i];
-  const OdeState<N> k4 = scaled(derivative(tau + 0.5 * h, stage));
+  const State k4 = scaled(derivative(tau + 0.5 * h, stage));
   for (std::size_t i = 0; i < N; ++i) stage[i] = y[i] + 0.5 * k1[i] - 1.5 * k3[i] + 2.0 * k4[i];
-  const OdeState<N> k5 = scaled(derivative(tau + h, stage));
+  const State k5 = scaled(derivative(tau + h, stage));
 
-  MersonTrial<N> trial;
+  MersonTrial<N, T> trial;
   for (std::size_t i = 0; i < N; ++i) {
     trial.state[i] = y[i] + k1[i] / 6.0 + 2.0 * k4[i] / 3.0 + k5[i] / 6.0;
     trial.error_estimate[i] = (2.0 * k1[i] - 9.0 * k3[i] + 8.0 * k4[i] - k5[i]) / 30.0;
   }
   return trial;
+}
+
+// The step controller's rules, shared by MersonIntegrator (one system) and
+// the bubble field's lanes (bubble/bubble_field.cpp), so both accept,
+// reject and resize a step by the same arithmetic.
+namespace merson_rules {
+
+inline constexpr double kSafety = 0.9;
+inline constexpr double kMaxGrowth = 5.0;
+inline constexpr double kMaxShrink = 0.2;
+// A last step within this fraction of h of the end is cut to land on it.
+inline constexpr double kLandingSlack = 1e-6;
+// Shrink factor after a non-finite or inadmissible trial.
+inline constexpr double kUnusableShrink = 0.25;
+
+// max_i |E_i| / (rtol (max(|y_i|, |y+_i|) + scale_i)); NaN where any E_i is
+// not finite (a max would drop it).
+template <std::size_t N, class T>
+T error_norm(const std::array<T, N>& y, const MersonTrial<N, T>& trial, double relative_tolerance,
+             const OdeState<N>& scale) {
+  using Ops = LaneOps<T>;
+  T worst = 0.0;
+  for (std::size_t i = 0; i < N; ++i) {
+    const T magnitude = Ops::max(Ops::abs(y[i]), Ops::abs(trial.state[i]));
+    const T allowed = relative_tolerance * (magnitude + scale[i]);
+    worst = Ops::max(worst, Ops::abs(trial.error_estimate[i]) / allowed);
+  }
+  for (std::size_t i = 0; i < N; ++i) {
+    worst = Ops::select(Ops::isfinite(trial.error_estimate[i]), worst,
+                        T(std::numeric_limits<double>::quiet_NaN()));
+  }
+  return worst;
+}
+
+// error^(-1/5), the one power both factors below need.
+template <class T>
+T inverse_fifth_root(T error) {
+  return LaneOps<T>::pow(error, -0.2);
+}
+// After an accepted step: min(5, 0.9 error^(-1/5)), 5 for a zero error.
+template <class T>
+T growth_factor(T error, T inverse_fifth_root_of_error) {
+  using Ops = LaneOps<T>;
+  return Ops::select(error <= 0.0, T(kMaxGrowth),
+                     Ops::min(T(kMaxGrowth), kSafety * inverse_fifth_root_of_error));
+}
+// After a rejected (usable) step: max(0.2, 0.9 error^(-1/5)).
+template <class T>
+T shrink_factor(T inverse_fifth_root_of_error) {
+  return LaneOps<T>::max(T(kMaxShrink), kSafety * inverse_fifth_root_of_error);
+}
+
+}  // namespace merson_rules
+
+// How a component is named in error messages, e.g. {"R", "m"}.
+struct ComponentLabel {
+  const char* name;
+  const char* unit;
+};
+
+// "R = 1.000000e-05 m, dR/dt = 0.000000e+00 m/s": a state in error messages.
+template <std::size_t N>
+std::string describe_state(const OdeState<N>& y, const std::array<ComponentLabel, N>& labels) {
+  std::string text;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (i > 0) text += ", ";
+    text += fmt::format("{} = {:.6e} {}", labels[i].name, y[i], labels[i].unit);
+  }
+  return text;
+}
+
+// The message of a step that would have to fall below the floor.
+inline std::string step_floor_message(double min_step_s, double time_s, const std::string& state,
+                                      double trial_step_s, bool usable, double error) {
+  return fmt::format(
+      "Runge-Kutta-Merson: the step would have to fall below "
+      "min_step_s = {:.3e} s at t = {:.9e} s ({}; last trial step {:.3e} s, "
+      "{}); the solution changes too fast for this step floor (or "
+      "min_step_s is set too high)",
+      min_step_s, time_s, state, trial_step_s,
+      usable ? fmt::format("error {:.3g} x tolerance", error)
+             : std::string("trial state non-finite or inadmissible"));
 }
 
 struct MersonSettings {
@@ -98,12 +183,6 @@ struct MersonStatistics {
   std::int64_t accepted = 0;
   std::int64_t rejected = 0;
   double smallest_accepted_step_s = std::numeric_limits<double>::infinity();
-};
-
-// How a component is named in error messages, e.g. {"R", "m"}.
-struct ComponentLabel {
-  const char* name;
-  const char* unit;
 };
 
 enum class AdvanceOutcome { kCompleted, kStopped };
@@ -151,19 +230,19 @@ class MersonIntegrator {
       const double remaining = duration - tau;
       // Cut the last step to land on duration; absorb a sliver (< 1e-6 h)
       // rather than leave it for a needless extra step.
-      const bool lands_on_end = remaining <= h * (1.0 + 1e-6);
+      const bool lands_on_end = remaining <= h * (1.0 + merson_rules::kLandingSlack);
       const double step = lands_on_end ? remaining : h;
 
       if (stats_.accepted + stats_.rejected >= settings_.max_step_count) {
         throw SolverError(fmt::format("Runge-Kutta-Merson: exceeded max_step_count = {} (accepted + "
                                       "rejected) at t = {:.9e} s ({}); raise numerics.bubble.max_step_count or "
                                       "shorten the run",
-                                      settings_.max_step_count, time_origin_s + tau, describe(y)),
+                                      settings_.max_step_count, time_origin_s + tau, describe_state(y, labels_)),
                           time_origin_s + tau);
       }
       const MersonTrial<N> trial = merson_step<N>(derivative, tau, y, step);
 
-      double error = error_norm(y, trial);
+      double error = merson_rules::error_norm(y, trial, settings_.relative_tolerance, scale_);
       const bool usable =
           std::isfinite(error) && all_finite(trial.state) && system.admissible(trial.state);
       if (!usable) error = std::numeric_limits<double>::infinity();
@@ -173,7 +252,7 @@ class MersonIntegrator {
         tau = lands_on_end ? duration : tau + step;
         ++stats_.accepted;
         stats_.smallest_accepted_step_s = std::min(stats_.smallest_accepted_step_s, step);
-        double grown = step * growth_factor(error);
+        double grown = step * merson_rules::growth_factor(error, merson_rules::inverse_fifth_root(error));
         if (last_rejected) grown = std::min(grown, step);  // do not grow right after a failure
         // A step cut to land on the end says little about the step the
         // solution allows: keep the earlier proposal if it was larger.
@@ -187,19 +266,15 @@ class MersonIntegrator {
       } else {
         ++stats_.rejected;
         if (step <= settings_.min_step_s) {
-          throw SolverError(
-              fmt::format("Runge-Kutta-Merson: the step would have to fall below "
-                          "min_step_s = {:.3e} s at t = {:.9e} s ({}; last trial step {:.3e} s, "
-                          "{}); the solution changes too fast for this step floor (or "
-                          "min_step_s is set too high)",
-                          settings_.min_step_s, time_origin_s + tau, describe(y), step,
-                          usable ? fmt::format("error {:.3g} x tolerance", error)
-                                 : std::string("trial state non-finite or inadmissible")),
-              time_origin_s + tau);
+          throw SolverError(step_floor_message(settings_.min_step_s, time_origin_s + tau,
+                                               describe_state(y, labels_), step, usable, error),
+                            time_origin_s + tau);
         }
         // A non-finite or inadmissible trial says nothing about the error's
         // size: shrink hard.
-        const double factor = usable ? shrink_factor(error) : 0.25;
+        const double factor = usable
+                                  ? merson_rules::shrink_factor(merson_rules::inverse_fifth_root(error))
+                                  : merson_rules::kUnusableShrink;
         h = std::max(step * factor, settings_.min_step_s);
         last_rejected = true;
       }
@@ -212,47 +287,11 @@ class MersonIntegrator {
   double next_step_s() const { return next_step_; }
 
  private:
-  static constexpr double kSafety = 0.9;
-  static constexpr double kMaxGrowth = 5.0;
-  static constexpr double kMaxShrink = 0.2;
-
-  // max_i |E_i| / (rtol (|y_i| + scale_i)) over the start and trial states.
-  double error_norm(const OdeState<N>& y, const MersonTrial<N>& trial) const {
-    double worst = 0.0;
-    for (std::size_t i = 0; i < N; ++i) {
-      const double magnitude = std::max(std::abs(y[i]), std::abs(trial.state[i]));
-      const double allowed = settings_.relative_tolerance * (magnitude + scale_[i]);
-      worst = std::max(worst, std::abs(trial.error_estimate[i]) / allowed);
-    }
-    // std::max drops NaN; make sure a NaN estimate is seen.
-    for (std::size_t i = 0; i < N; ++i) {
-      if (!std::isfinite(trial.error_estimate[i])) return std::numeric_limits<double>::quiet_NaN();
-    }
-    return worst;
-  }
-
-  static double growth_factor(double error) {
-    if (error <= 0.0) return kMaxGrowth;
-    return std::min(kMaxGrowth, kSafety * std::pow(error, -0.2));
-  }
-  static double shrink_factor(double error) {
-    return std::max(kMaxShrink, kSafety * std::pow(error, -0.2));
-  }
-
   static bool all_finite(const OdeState<N>& y) {
     for (double v : y) {
       if (!std::isfinite(v)) return false;
     }
     return true;
-  }
-
-  std::string describe(const OdeState<N>& y) const {
-    std::string text;
-    for (std::size_t i = 0; i < N; ++i) {
-      if (i > 0) text += ", ";
-      text += fmt::format("{} = {:.6e} {}", labels_[i].name, y[i], labels_[i].unit);
-    }
-    return text;
   }
 
   MersonSettings settings_;

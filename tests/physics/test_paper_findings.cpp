@@ -23,7 +23,7 @@
 //     Table III forces (the pressure-gradient force among them) break them
 //     under swings of dR/dt below 100 m/s;
 //  4. every cluster that breaks saw a larger valley-to-peak swing of dR/dt
-//     after the release than every cluster that held (same gamma).
+//     peaking after the release than every cluster that held (same gamma).
 // What does NOT survive the grid, and so is not tested: how many clusters
 // break at gamma = 2.0 (40, 21, 12 at 2, 1, 0.5 mm, each set inside the
 // coarser one), whether cluster 23 breaks at gamma = 2.0, and which axis
@@ -77,8 +77,7 @@ Scene reduced_paper_scene(double gamma, std::vector<std::string> forces = {"drag
 struct ClusterOutcome {
   double breakup_time_s = kNever;  // first sample with more sub-clusters than at t = 0
   double final_d_agg = 0;
-  double largest_swing_m_s = 0;    // largest valley-to-peak swing of dR/dt
-  std::vector<double> trace_time_s, trace_value_m_s;
+  double largest_swing_m_s = 0;    // largest valley-to-peak swing of dR/dt peaking after the release
 };
 
 std::vector<ClusterOutcome> run_reduced_paper(Scene s) {
@@ -100,16 +99,18 @@ std::vector<ClusterOutcome> run_reduced_paper(Scene s) {
       }
     }
     o.final_d_agg = sink.values(group + "/d_agg").back();
-    // The trace from the release on: what the cluster met.
+    // What the cluster met: every swing whose peak comes after the release.
+    // A swing in progress at the release counts whole (its valley may lie
+    // before): a cluster broken within a microsecond of its release was
+    // broken by that swing, and a trace cut at the release would record
+    // only its tail (cluster 28 here: 2.5 of a 56 m/s swing, or 31 of 99
+    // in a build whose powers round differently; which collapse is under
+    // way at the release is round-off-sensitive at the tip).
     const auto& t = sink.times(group + "/wall_velocity");
     const auto& v = sink.values(group + "/wall_velocity");
-    for (std::size_t k = 0; k < t.size(); ++k) {
-      if (t[k] < kRelease) continue;
-      o.trace_time_s.push_back(t[k]);
-      o.trace_value_m_s.push_back(v[k]);
+    for (const auto& row : analysis::valley_peak_table(t, v, 1e-3)) {
+      if (row.peak_time_s >= kRelease) o.largest_swing_m_s = std::max(o.largest_swing_m_s, row.swing());
     }
-    for (const auto& row : analysis::valley_peak_table(o.trace_time_s, o.trace_value_m_s, 1e-3))
-      o.largest_swing_m_s = std::max(o.largest_swing_m_s, row.swing());
     out.push_back(std::move(o));
   }
   return out;
