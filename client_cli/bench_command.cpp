@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -12,6 +14,12 @@
 #include "core/thread_pool.hpp"
 #include "bubble/bubble_field.hpp"
 #include "bubble/bubble_parameters.hpp"
+#include "core/memory_result_sink.hpp"
+#include "core/run_control.hpp"
+#include "io/example_scenes.hpp"
+#include "io/scene_codec.hpp"
+#include "plan/validation.hpp"
+#include "run/simulation.hpp"
 #include "scene/scene.hpp"
 
 namespace sonodem::cli {
@@ -62,6 +70,60 @@ double measure(acoustic::AcousticSolver& solver, acoustic::SourceHook* hook, int
   return static_cast<double>(solver.fluid_cells().size()) * steps / seconds;
 }
 
+// The paper scene's acoustic stage as a job runs it (run_simulation, the
+// stage's own clock): the `paper` example without its particles, so only
+// the sound and its bubble field run: 1 mm cells, a bubble in each, the
+// collapses under the tip from 3 us on. This is the bubble field's real
+// work, which the uniform "bubbles in every cell" rows above (a few hundred
+// steps of a gentle start) do not show.
+struct PaperStageRow {
+  int threads = 0;
+  double cells = 0, steps = 0, wall_s = 0, substeps = 0;
+  double cell_updates_per_s() const { return cells * steps / wall_s; }
+  double substeps_per_cell_step() const { return substeps / (cells * steps); }
+};
+
+Scene paper_acoustics_only(double end_time_s) {
+  const auto example = io::find_example_scene("paper");
+  if (!example) throw CliError(kExitNotFound, "bench acoustic: no example scene `paper`");
+  Scene s = io::scene_from_proto(io::parse_scene_json(example->json));
+  s.end_time_s = end_time_s;
+  s.effects.dem = "off";
+  const Scene defaults;
+  s.effects.normal_contact = defaults.effects.normal_contact;
+  s.effects.tangential_contact = defaults.effects.tangential_contact;
+  s.effects.fluid_forces.clear();
+  s.clusters = defaults.clusters;
+  s.outputs.snapshot_times_s.clear();
+  s.outputs.field_snapshot_times_s.clear();
+  const FieldViolations problems = prepare_scene(s);
+  if (!problems.empty()) {
+    const auto& p = problems.front();
+    throw CliError(kExitInvalidScene, fmt::format("bench acoustic: the paper scene without particles: {} = {} (valid {})",
+                                                  p.field, p.value, p.valid_range));
+  }
+  return s;
+}
+
+PaperStageRow measure_paper_stage(const Scene& scene, int threads) {
+  MemoryResultSink sink;
+  RunControl control;
+  control.threads = threads;
+  const RunReport report = run_simulation(scene, sink, control);
+  auto get = [](const std::map<std::string, double>& m, const char* key) {
+    const auto it = m.find(key);
+    if (it == m.end()) throw CliError(kExitServerError, fmt::format("bench acoustic: the run reported no {}", key));
+    return it->second;
+  };
+  PaperStageRow r;
+  r.threads = threads;
+  r.cells = get(report.summary, "acoustic.cells");
+  r.steps = get(report.summary, "acoustic.steps");
+  r.substeps = get(report.summary, "bubbles.substeps");
+  r.wall_s = get(report.stage_wall_time_s, "acoustic");
+  return r;
+}
+
 }  // namespace
 
 int cmd_bench_acoustic(const GlobalOptions& g, const BenchOptions& o) {
@@ -97,13 +159,25 @@ int cmd_bench_acoustic(const GlobalOptions& g, const BenchOptions& o) {
     with_bubbles[threads - 1] = measure(solver, &hook, std::max(40, o.steps / 2));
   }
   const std::size_t cells = linear.fluid_cells().size();
+  std::vector<PaperStageRow> paper;
+  if (o.paper_window_s > 0) {
+    const Scene scene = paper_acoustics_only(o.paper_window_s);
+    for (int threads : {1, 2}) paper.push_back(measure_paper_stage(scene, threads));
+  }
   if (g.json) {
+    std::string paper_rows;
+    for (const PaperStageRow& r : paper) {
+      paper_rows += fmt::format("{}{{\"threads\": {}, \"cells\": {}, \"steps\": {}, \"wall_s\": {}, "
+                                "\"cell_updates_per_s\": {}, \"substeps_per_cell_step\": {}}}",
+                                paper_rows.empty() ? "" : ", ", r.threads, r.cells, r.steps, r.wall_s,
+                                r.cell_updates_per_s(), r.substeps_per_cell_step());
+    }
     fmt::print("{{\"grid_spacing_m\": {}, \"cells\": {}, \"time_step_s\": {}, \"no_bubbles_cells_per_s\": {}, "
                "\"bubbles_1_thread_cells_per_s\": {}, \"bubbles_2_threads_cells_per_s\": {}, "
                "\"bandwidth_1_thread_bytes_per_s\": {}, \"bandwidth_2_threads_bytes_per_s\": {}, "
-               "\"bandwidth_bound_cells_per_s\": {}}}\n",
+               "\"bandwidth_bound_cells_per_s\": {}, \"paper_window_s\": {}, \"paper_stage\": [{}]}}\n",
                o.grid_spacing_m, cells, linear.time_step_s(), no_bubbles, with_bubbles[0], with_bubbles[1],
-               bandwidth_1, bandwidth_2, bandwidth_2 / kBytesPerCellUpdate);
+               bandwidth_1, bandwidth_2, bandwidth_2 / kBytesPerCellUpdate, o.paper_window_s, paper_rows);
     return kExitOk;
   }
   fmt::print("acoustic stage, the paper's crucible: {} melt cells of {} mm, order 6 leapfrog, dt = {:.3g} s\n",
@@ -119,6 +193,16 @@ int cmd_bench_acoustic(const GlobalOptions& g, const BenchOptions& o) {
   fmt::print("{:<34} {:>8} {:>16.4g} {:>14}\n", "bubbles in every cell (RP)", 1, with_bubbles[0], "-");
   fmt::print("{:<34} {:>8} {:>16.4g} {:>14}\n", "bubbles in every cell (RP)", 2, with_bubbles[1], "-");
   fmt::print("\nThe wave update runs on one thread (the bubbles, the costly part, on the run's threads).\n");
+  if (!paper.empty()) {
+    fmt::print("\nthe paper scene's acoustic stage (example `paper` without its particles: {:.0f} cells of 1 mm, a "
+               "bubble in each, Rayleigh-Plesset), 0 to {:.3g} us ({:.0f} steps), as a job runs it:\n",
+               paper.front().cells, o.paper_window_s * 1e6, paper.front().steps);
+    fmt::print("{:>8} {:>10} {:>16} {:>24}\n", "threads", "wall [s]", "cell updates/s", "sub-steps per cell-step");
+    for (const PaperStageRow& r : paper) {
+      fmt::print("{:>8} {:>10.3f} {:>16.4g} {:>24.3f}\n", r.threads, r.wall_s, r.cell_updates_per_s(),
+                 r.substeps_per_cell_step());
+    }
+  }
   return kExitOk;
 }
 

@@ -118,6 +118,11 @@ int main(int argc, char** argv) {
   auto* bench_acoustic = bench->add_subcommand("acoustic", "acoustic stage vs this machine's memory bandwidth");
   bench_acoustic->add_option("--grid-spacing-m", bench_opts.grid_spacing_m, "cell size")->capture_default_str();
   bench_acoustic->add_option("--steps", bench_opts.steps, "steps timed")->check(CLI::Range(1, 100000))->capture_default_str();
+  bench_acoustic
+      ->add_option("--paper-window-s", bench_opts.paper_window_s,
+                   "the paper scene's acoustic stage from 0 to this time, on 1 and 2 threads (0 skips it)")
+      ->check(CLI::Range(0.0, 2.5e-4))
+      ->capture_default_str();
   DemBenchOptions dem_bench_opts;
   auto* bench_dem = bench->add_subcommand("dem", "DEM stage: particle-steps and contact-steps per second");
   bench_dem->add_option("--workload", dem_bench_opts.workloads, "dense, broken, coupled (repeatable)")

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <csignal>
 #include <fstream>
 #include <thread>
@@ -161,6 +162,31 @@ TEST(Cli, BenchDemJsonCountsEachWorkloadsWork) {
   EXPECT_LT(field(2, "contacts").number_value(), 50);
   EXPECT_GT(field(2, "contacts").number_value(), 0);
   EXPECT_EQ(run_command(kCli + " bench dem --workload nonsense 2>/dev/null"), 2);
+}
+
+// `bench acoustic -o json`: the paper scene's acoustic stage rows count the
+// scene's cells and steps (10,300 melt cells of 1 mm; 2 us at the stage's
+// step) and at least one bubble sub-step per cell and step.
+TEST(Cli, BenchAcousticTimesThePaperScenesOwnStage) {
+  std::string out;
+  ASSERT_EQ(run_command(kCli + " -o json bench acoustic --steps 2 --paper-window-s 2e-6 2>&1", &out), 0) << out;
+  google::protobuf::Struct record;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(out, &record).ok()) << out;
+  EXPECT_EQ(record.fields().at("paper_window_s").number_value(), 2e-6);
+  const auto& rows = record.fields().at("paper_stage").list_value();
+  ASSERT_EQ(rows.values_size(), 2) << out;
+  for (int k = 0; k < 2; ++k) {
+    const auto& row = rows.values(k).struct_value().fields();
+    EXPECT_EQ(row.at("threads").number_value(), k + 1);
+    EXPECT_EQ(row.at("cells").number_value(), 10300);
+    // The stage's step is 6.19e-8 s (CFL 0.9 of order 6 on 1 mm).
+    EXPECT_EQ(row.at("steps").number_value(), std::ceil(2e-6 / 6.19002e-8));
+    const double wall = row.at("wall_s").number_value();
+    ASSERT_GT(wall, 0);
+    EXPECT_NEAR(row.at("cell_updates_per_s").number_value() * wall, 10300 * row.at("steps").number_value(), 1e-3);
+    EXPECT_GE(row.at("substeps_per_cell_step").number_value(), 1.0);
+  }
+  EXPECT_NE(run_command(kCli + " bench acoustic --paper-window-s 1 2>/dev/null"), 0);
 }
 
 TEST(Cli, SubmitWaitStatusResultsDownloadPlotAgainstServer) {
