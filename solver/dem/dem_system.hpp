@@ -156,8 +156,8 @@ void DemSystem::compute_forces(BodyForce&& body_force) {
     p.force_n[i] += on_i;
     p.force_n[j] -= on_i;
     // The tangential force acts at each contact point: r_i n on i, -r_j n on j.
-    p.torque_n_m[i] += (ri * unit).cross(tangential);
-    p.torque_n_m[j] += (rj * unit).cross(tangential);
+    add_lever_torque(p.torque_n_m[i], ri, unit.x(), unit.y(), unit.z(), tangential.x(), tangential.y(), tangential.z());
+    add_lever_torque(p.torque_n_m[j], rj, unit.x(), unit.y(), unit.z(), tangential.x(), tangential.y(), tangential.z());
     const double ratio = overlap / std::min(ri, rj);
     if (ratio > diagnostics_.max_overlap_ratio) diagnostics_.max_overlap_ratio = ratio;
   };

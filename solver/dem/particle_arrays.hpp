@@ -39,4 +39,23 @@ struct ParticleArrays {
   }
 };
 
+// torque += (r u) x t: the torque of a tangential force t acting at r u
+// from the centre, exactly as Eigen's `torque += (r * u).cross(t)` computes
+// it (component by component, (a1 t2 - a2 t1, a2 t0 - a0 t2, a0 t1 - a1 t0)
+// with a = r u), written out in scalars. Why: for Eigen's form GCC packed
+// the cross product's x and y through two 8-byte stack stores into one
+// 16-byte load for the add, a store-forwarding stall that was 45% of the
+// dense cluster workload's time (two per contact).
+[[gnu::always_inline]] inline void add_lever_torque(Eigen::Vector3d& torque, double r, double ux, double uy,
+                                                    double uz, double tx, double ty, double tz) {
+  const double ax = r * ux, ay = r * uy, az = r * uz;
+  const double cx = ay * tz - az * ty;
+  const double cy = az * tx - ax * tz;
+  const double cz = ax * ty - ay * tx;
+  double* out = torque.data();
+  out[0] += cx;
+  out[1] += cy;
+  out[2] += cz;
+}
+
 }  // namespace sonodem::dem

@@ -388,24 +388,6 @@ inline void fill_lane(Block& b, int l, const ParticleArrays& p, const PairEntry&
   }
 }
 
-// torque += (r u) x t, exactly as Eigen's (r * unit).cross(t) and += do it
-// (component by component: (a1 t2 - a2 t1, a2 t0 - a0 t2, a0 t1 - a1 t0)
-// with a = r u), written out in scalars. Why: for Eigen's form GCC packed
-// the cross product's x and y through two 8-byte stack stores into one
-// 16-byte load for the add, a store-forwarding stall that was 45% of the
-// dense workload's time (two per pair).
-[[gnu::always_inline]] inline void add_torque(Eigen::Vector3d& torque, double r, double ux, double uy, double uz,
-                                              double tx, double ty, double tz) {
-  const double ax = r * ux, ay = r * uy, az = r * uz;
-  const double cx = ay * tz - az * ty;
-  const double cy = az * tx - ax * tz;
-  const double cz = ax * ty - ay * tx;
-  double* out = torque.data();
-  out[0] += cx;
-  out[1] += cy;
-  out[2] += cz;
-}
-
 // All pairs, in order. A bonded JKR pair takes a lane of the peeling block
 // or of the peeled block; any other pair that is not apart is queued for
 // the scalar laws in its place; apart pairs (not bonded, not touching: the
@@ -452,8 +434,8 @@ void compute_contact_forces(ParticleArrays& p, std::vector<PairEntry>& pairs, do
     const Eigen::Vector3d on_i(b.fx[l], b.fy[l], b.fz[l]);
     p.force_n[i] += on_i;
     p.force_n[j] -= on_i;
-    add_torque(p.torque_n_m[i], p.radius_m[i], b.ux[l], b.uy[l], b.uz[l], b.ntx[l], b.nty[l], b.ntz[l]);
-    add_torque(p.torque_n_m[j], p.radius_m[j], b.ux[l], b.uy[l], b.uz[l], b.ntx[l], b.nty[l], b.ntz[l]);
+    add_lever_torque(p.torque_n_m[i], p.radius_m[i], b.ux[l], b.uy[l], b.uz[l], b.ntx[l], b.nty[l], b.ntz[l]);
+    add_lever_torque(p.torque_n_m[j], p.radius_m[j], b.ux[l], b.uy[l], b.uz[l], b.ntx[l], b.nty[l], b.ntz[l]);
     if (b.overlap_ratio[l] > max_overlap_ratio) max_overlap_ratio = b.overlap_ratio[l];
   };
   auto flush = [&] {
