@@ -52,13 +52,18 @@ inline void FluidCoupling::add_all(const SignalsAt& now, const std::vector<int>&
     double x[W], y[W], z[W], vx[W], vy[W], vz[W], wx[W], wy[W], wz[W];
     double cx[W], cy[W], cz[W], core[W], u[W], rate[W], fvx[W], fvy[W], fvz[W], frx[W], fry[W], frz[W];
     double radius[W], mass[W];
-  } in;
+  };
+  // Two, filled one group ahead: a vector load right after the eight scalar
+  // stores that filled it cannot take its data from them (no store
+  // forwarding into a wider load) and waits for them to reach the cache;
+  // one group later they have.
+  Inputs staged[2];
   struct Outputs {
     double fx[W], fy[W], fz[W], tx[W], ty[W], tz[W];
   } out;
   const Lanes zero(0.0), rho(fluid_density_kg_m3_), mu(fluid_viscosity_pa_s_);
   const bool flow = !acoustic_flow_.empty();
-  for (std::size_t start = 0; start < n; start += W) {
+  auto fill = [&](Inputs& in, std::size_t start) {
     const std::size_t count = std::min<std::size_t>(W, n - start);
     for (int l = 0; l < W; ++l) {
       const std::size_t k = start + std::min<std::size_t>(static_cast<std::size_t>(l), count - 1);
@@ -92,6 +97,12 @@ inline void FluidCoupling::add_all(const SignalsAt& now, const std::vector<int>&
         }
       }
     }
+  };
+  if (n > 0) fill(staged[0], 0);
+  for (std::size_t start = 0, group = 0; start < n; start += W, ++group) {
+    const std::size_t count = std::min<std::size_t>(W, n - start);
+    if (start + W < n) fill(staged[(group + 1) % 2], start + W);
+    const Inputs& in = staged[group % 2];
     const Lanes mass = load(in.mass), radius = load(in.radius);
     // add() sums onto the zeroed force and torque.
     Lanes fx = zero, fy = zero, fz = zero, tx = zero, ty = zero, tz = zero;
