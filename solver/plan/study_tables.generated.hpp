@@ -132,14 +132,14 @@ inline constexpr Table kTables[] = {
 // The cost model's per-unit costs (each described at its
 // CostCoefficients member), measured by the calibration knob.
 inline constexpr std::string_view kCostsSource = "measured by sonodem-study accuracy on 2026-12-18, AMD EPYC (2 hardware threads)";
-inline constexpr double kWaveLeapfrogNsPerCellStep = 2.5;
-inline constexpr double kWaveRk4NsPerCellStep = 10.8;
-inline constexpr double kBubbleNsPerSubstep = 49.3;
+inline constexpr double kWaveLeapfrogNsPerCellStep = 2.41;
+inline constexpr double kWaveRk4NsPerCellStep = 10.7;
+inline constexpr double kBubbleNsPerSubstep = 47;
 inline constexpr double kBubbleCollapseFactor = 2.35;
-inline constexpr double kSingleBubbleNsPerStep = 217;
+inline constexpr double kSingleBubbleNsPerStep = 213;
 inline constexpr double kSingleBubbleStepsPerMaxStep = 2.07;
-inline constexpr double kDemNsPerParticleStep = 18.6;
-inline constexpr double kDemNsPerContactStep = 32.9;
+inline constexpr double kDemNsPerParticleStep = 15.1;
+inline constexpr double kDemNsPerContactStep = 23.1;
 inline constexpr Cost kCosts[] = {
     {"wave_leapfrog_ns_per_cell_step", kWaveLeapfrogNsPerCellStep},
     {"wave_rk4_ns_per_cell_step", kWaveRk4NsPerCellStep},
