@@ -29,7 +29,7 @@ constexpr std::size_t kNoFailure = std::numeric_limits<std::size_t>::max();
 // joining a thread tens of us. Results do not depend on it.
 constexpr std::size_t kMinCellsPerThread = 64;
 // Positions of bubble_cells_ a thread claims at once (see integrate_block).
-constexpr std::size_t kCellsPerChunk = 16;
+constexpr std::size_t kCellsPerChunk = 64;
 
 // The wall ODE y = (R, dR/dt) of simd::kWidth cells, one per lane, in the
 // local time tau of one acoustic step: p(tau) = p_start + rate tau, the
@@ -241,18 +241,35 @@ void BubbleField::advance_model(double t_s, double dt_s, std::span<const double>
 
   // Integrates cells of bubble_cells_ into next_ and dphi, simd::kWidth at a time
   // (merson_lanes.hpp): a lane whose cell has finished its acoustic step is
-  // loaded with the block's next cell, so the lanes stay busy while a
-  // collapsing cell takes thousands of sub-steps. The cells are claimed in
-  // chunks of kCellsPerChunk positions from a shared counter, so each
-  // thread takes work while there is some: the costly cells (collapses under
-  // the tip) sit together in the grid, and fixed blocks (contiguous, or
-  // interleaved cell by cell, which also made the threads write the same
-  // cache lines) left one thread waiting. A thread's positions increase. A
-  // failure is recorded with its position; no cell above the lowest failure
-  // of any thread is started (that one is reported).
-  std::atomic<std::size_t> next_chunk{0};
+  // loaded with the next cell, so the lanes stay busy while a collapsing
+  // cell takes thousands of sub-steps.
+  //
+  // Which thread takes which cells: the positions are split into one
+  // contiguous share per thread, and a thread first works through its own
+  // share in chunks of kCellsPerChunk (the same cells every step: its
+  // core's cache still holds their state from the step before) and then
+  // takes the chunks left in the other shares. Why: with every chunk
+  // claimed from one shared counter (the first version) the cells moved
+  // between the cores every step, and with shares dealt out chunk by chunk
+  // every chunk's edge was a cache line both threads wrote; the line
+  // transfers made two threads no faster than one on the paper scene.
+  // Fixed shares alone would leave one thread waiting while the other
+  // integrates the collapses under the tip (they sit together); taking
+  // the other share's chunks evens that out. A failure is recorded with its position; no cell above
+  // the lowest failure of any thread is started (that one is reported).
+  struct alignas(64) ShareCursor {
+    std::atomic<std::size_t> claimed{0};  // chunks of this share taken, by anyone
+  };
+  std::vector<ShareCursor> shares(thread_count);
   const std::size_t chunk_count = (cell_count + kCellsPerChunk - 1) / kCellsPerChunk;
-  auto integrate_block = [&](BlockResult& result) {
+  // Share s is the contiguous run of chunks [s C / T, (s + 1) C / T).
+  auto claim_from = [&](std::size_t share) -> std::size_t {
+    const std::size_t begin = share * chunk_count / thread_count;
+    const std::size_t end = (share + 1) * chunk_count / thread_count;
+    const std::size_t chunk = begin + shares[share].claimed.fetch_add(1, std::memory_order_relaxed);
+    return chunk < end ? chunk : kNoFailure;
+  };
+  auto integrate_block = [&](std::size_t task, BlockResult& result) {
     using simd::Lanes;
     using simd::Mask;
     using Ops = LaneOps<Lanes>;
@@ -269,11 +286,22 @@ void BubbleField::advance_model(double t_s, double dt_s, std::span<const double>
     Mask active(false);
     std::size_t next = 0;
     std::size_t chunk_end = 0;
+    // This thread's own share: a pool worker's index, so that the same core
+    // takes the same cells every step (the task index a worker gets varies).
+    const int worker = ThreadPool::worker_index();
+    const std::size_t home = (worker >= 0 ? static_cast<std::size_t>(worker) : task) % thread_count;
+    std::size_t share = home;  // the share being worked through
+    std::size_t shares_left = thread_count;
     // The thread's next position in bubble_cells_, or kIdle when none is left.
     auto next_position = [&]() -> std::size_t {
-      if (next == chunk_end) {
-        const std::size_t chunk = next_chunk.fetch_add(1, std::memory_order_relaxed);
-        if (chunk >= chunk_count) return kIdle;
+      while (next == chunk_end) {
+        if (shares_left == 0) return kIdle;
+        const std::size_t chunk = claim_from(share);
+        if (chunk == kNoFailure) {
+          share = (share + 1) % thread_count;
+          --shares_left;
+          continue;
+        }
         next = chunk * kCellsPerChunk;
         chunk_end = std::min(next + kCellsPerChunk, cell_count);
       }
@@ -306,10 +334,13 @@ void BubbleField::advance_model(double t_s, double dt_s, std::span<const double>
     auto load = [&](int j) {
       for (;;) {
         const std::size_t k = next_position();
-        if (k == kIdle || k > lowest_failure.load(std::memory_order_relaxed)) {
+        if (k == kIdle) {
           park(j);
           return;
         }
+        // A thread's positions do not increase across shares: skip, do
+        // not stop, above a failure.
+        if (k > lowest_failure.load(std::memory_order_relaxed)) continue;
         const std::size_t cell = bubble_cells_[k];
         const double radius = state_.radius[cell];
         const double velocity = state_.wall_velocity[cell];
@@ -418,12 +449,12 @@ void BubbleField::advance_model(double t_s, double dt_s, std::span<const double>
   // without bubbles, which are never written, and a success writes every
   // bubble cell of next_).
   if (thread_count == 1) {
-    integrate_block(results[0]);
+    integrate_block(0, results[0]);
   } else if (pool != nullptr) {
-    pool->parallel_for(thread_count, [&](std::size_t i) { integrate_block(results[i]); });
+    pool->parallel_for(thread_count, [&](std::size_t i) { integrate_block(i, results[i]); });
   } else {
     ThreadPool local(static_cast<int>(thread_count));
-    local.parallel_for(thread_count, [&](std::size_t i) { integrate_block(results[i]); });
+    local.parallel_for(thread_count, [&](std::size_t i) { integrate_block(i, results[i]); });
   }
   const bool commit = lowest_failure.load(std::memory_order_relaxed) == kNoFailure;
   if (commit) std::swap(state_, next_);

@@ -4,11 +4,22 @@
 
 namespace sonodem {
 
+namespace {
+thread_local int this_worker_index = -1;
+}  // namespace
+
+int ThreadPool::worker_index() { return this_worker_index; }
+
 ThreadPool::ThreadPool(int threads) {
   const int n = std::max(1, threads);
   workers_.reserve(static_cast<std::size_t>(n));
   try {
-    for (int i = 0; i < n; ++i) workers_.emplace_back([this] { worker_loop(); });
+    for (int i = 0; i < n; ++i) {
+      workers_.emplace_back([this, i] {
+        this_worker_index = i;
+        worker_loop();
+      });
+    }
   } catch (...) {
     // Could not start a thread: stop the ones that started, then report.
     {

@@ -35,6 +35,12 @@ class ThreadPool {
 
   int size() const { return static_cast<int>(workers_.size()); }
 
+  // The calling thread's index among its pool's workers (0 .. size() - 1),
+  // fixed for the thread's life; -1 on a thread that is no pool's worker.
+  // For work that is cheaper where it ran before (a worker keeps finding
+  // its share's data in its own core's cache); never for results.
+  static int worker_index();
+
   // Runs every index; rethrows the exception of the lowest index that
   // threw, after all indices have ended. Not reentrant: a task must not
   // call parallel_for on the same pool.

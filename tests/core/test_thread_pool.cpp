@@ -9,6 +9,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/thread_pool.hpp"
@@ -26,6 +27,29 @@ TEST(ThreadPool, RunsEveryIndexExactlyOnceAndCanBeReused) {
       for (std::size_t i = 0; i < count; ++i) ASSERT_EQ(runs[i].load(), 1) << threads << " threads, index " << i;
     }
   }
+}
+
+// Each worker knows its fixed index in its pool (the bubble field keeps a
+// worker on the same cells with it); a thread that is no worker gets -1.
+TEST(ThreadPool, EachWorkerKnowsItsOwnFixedIndex) {
+  EXPECT_EQ(ThreadPool::worker_index(), -1);
+  ThreadPool pool(3);
+  std::mutex m;
+  std::vector<std::thread::id> thread_of(3);
+  std::vector<int> seen(3, 0);
+  for (int round = 0; round < 50; ++round) {
+    pool.parallel_for(30, [&](std::size_t) {
+      const int w = ThreadPool::worker_index();
+      std::lock_guard lock(m);
+      ASSERT_GE(w, 0);
+      ASSERT_LT(w, 3);
+      if (seen[w]++ == 0) thread_of[w] = std::this_thread::get_id();
+      // The same index is always the same thread.
+      ASSERT_EQ(thread_of[w], std::this_thread::get_id()) << "worker " << w;
+    });
+  }
+  EXPECT_EQ(seen[0] + seen[1] + seen[2], 50 * 30);
+  EXPECT_EQ(ThreadPool::worker_index(), -1);
 }
 
 TEST(ThreadPool, RethrowsTheLowestFailingIndexAfterEveryTaskEnded) {
