@@ -27,8 +27,9 @@
 // Vectors and threads: the cells are integrated simd::kWidth at a time
 // (eight with AVX-512), one per lane, each lane with its own adaptive step
 // (bubble/merson_lanes.hpp); a finished lane takes the next cell. Threads
-// (at most one per 64 bubble cells: fewer are not worth a thread) claim
-// chunks of cells as they go. A cell's result depends only on its own
+// (at most one per 64 bubble cells: fewer are not worth a thread) each
+// take their own contiguous share of the cells first and then what is
+// left of the others' (bubble_field.cpp says why). A cell's result depends only on its own
 // state and pressures, not on its lane, neighbours or thread, so results
 // are bit-identical for any thread count. The gas law's power is libmvec's
 // vector pow (core/simd_math.hpp), within 1 ulp of std::pow: the field's
