@@ -255,8 +255,9 @@ void BubbleField::advance_model(double t_s, double dt_s, std::span<const double>
   // transfers made two threads no faster than one on the paper scene.
   // Fixed shares alone would leave one thread waiting while the other
   // integrates the collapses under the tip (they sit together); taking
-  // the other share's chunks evens that out. A failure is recorded with its position; no cell above
-  // the lowest failure of any thread is started (that one is reported).
+  // the other share's chunks evens that out. A failure is recorded with
+  // its position; no cell above the lowest failure of any thread is
+  // started (that one is reported).
   struct alignas(64) ShareCursor {
     std::atomic<std::size_t> claimed{0};  // chunks of this share taken, by anyone
   };
@@ -356,7 +357,7 @@ void BubbleField::advance_model(double t_s, double dt_s, std::span<const double>
           fail(k, std::make_exception_ptr(SolverError(
                       failure_message(cell, reason, speed, !std::isnan(first_inv)), t_s)),
                speed, first_inv);
-          continue;  // the next position is above this failure: parks
+          continue;  // on to the next position (skipped if above this failure)
         }
         ordinal[j] = k;
         active[j] = true;

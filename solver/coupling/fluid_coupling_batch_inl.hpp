@@ -63,38 +63,30 @@ inline void FluidCoupling::add_all(const SignalsAt& now, const std::vector<int>&
   } out;
   const Lanes zero(0.0), rho(fluid_density_kg_m3_), mu(fluid_viscosity_pa_s_);
   const bool flow = !acoustic_flow_.empty();
+  // Lane l of three component arrays from a 3-vector.
+  auto put = [](const Eigen::Vector3d& v, int l, double* x, double* y, double* z) {
+    x[l] = v.x();
+    y[l] = v.y();
+    z[l] = v.z();
+  };
   auto fill = [&](Inputs& in, std::size_t start) {
     const std::size_t count = std::min<std::size_t>(W, n - start);
     for (int l = 0; l < W; ++l) {
       const std::size_t k = start + std::min<std::size_t>(static_cast<std::size_t>(l), count - 1);
-      in.x[l] = p.position_m[k].x();
-      in.y[l] = p.position_m[k].y();
-      in.z[l] = p.position_m[k].z();
-      in.vx[l] = p.velocity_m_s[k].x();
-      in.vy[l] = p.velocity_m_s[k].y();
-      in.vz[l] = p.velocity_m_s[k].z();
-      in.wx[l] = p.angular_velocity_rad_s[k].x();
-      in.wy[l] = p.angular_velocity_rad_s[k].y();
-      in.wz[l] = p.angular_velocity_rad_s[k].z();
+      put(p.position_m[k], l, in.x, in.y, in.z);
+      put(p.velocity_m_s[k], l, in.vx, in.vy, in.vz);
+      put(p.angular_velocity_rad_s[k], l, in.wx, in.wy, in.wz);
       in.radius[l] = p.radius_m[k];
       in.mass[l] = p.mass_kg[k];
-      {
-        const auto c = static_cast<std::size_t>(local_cluster[p.cluster[k]]);
-        const PulseField& field = fields_[c];
-        in.cx[l] = field.centre_m().x();
-        in.cy[l] = field.centre_m().y();
-        in.cz[l] = field.centre_m().z();
-        in.core[l] = field.core_radius_m();
-        in.u[l] = now.pulse[c].velocity_m_s;
-        in.rate[l] = now.pulse[c].rate_m_s2;
-        if (flow) {
-          in.fvx[l] = now.flow_velocity[c].x();
-          in.fvy[l] = now.flow_velocity[c].y();
-          in.fvz[l] = now.flow_velocity[c].z();
-          in.frx[l] = now.flow_rate[c].x();
-          in.fry[l] = now.flow_rate[c].y();
-          in.frz[l] = now.flow_rate[c].z();
-        }
+      const auto c = static_cast<std::size_t>(local_cluster[p.cluster[k]]);
+      const PulseField& field = fields_[c];
+      put(field.centre_m(), l, in.cx, in.cy, in.cz);
+      in.core[l] = field.core_radius_m();
+      in.u[l] = now.pulse[c].velocity_m_s;
+      in.rate[l] = now.pulse[c].rate_m_s2;
+      if (flow) {
+        put(now.flow_velocity[c], l, in.fvx, in.fvy, in.fvz);
+        put(now.flow_rate[c], l, in.frx, in.fry, in.frz);
       }
     }
   };
